@@ -1,0 +1,152 @@
+use super::Transform;
+use bevy_ecs::component::Component;
+use glam::{Affine3A, Mat3, Mat4, Vec3};
+
+/// The world matrix of an entity: its [`Transform`] composed with all of its ancestors'.
+///
+/// Written only by [`propagate_transforms`](crate::transform::propagate_transforms) in
+/// `PostUpdate` (in [`TransformSystems::Propagate`](crate::transform::TransformSystems));
+/// read by the camera and the renderer. Writes from elsewhere are overwritten the next time
+/// the entity or an ancestor changes.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct GlobalTransform(Affine3A);
+
+impl Default for GlobalTransform {
+    fn default() -> Self {
+        Self::IDENTITY
+    }
+}
+
+impl From<Transform> for GlobalTransform {
+    fn from(transform: Transform) -> Self {
+        Self(transform.to_affine())
+    }
+}
+
+impl GlobalTransform {
+    /// The identity.
+    pub const IDENTITY: Self = Self(Affine3A::IDENTITY);
+
+    /// From an affine matrix.
+    #[inline]
+    pub const fn from_affine(affine: Affine3A) -> Self {
+        Self(affine)
+    }
+
+    /// From a matrix whose last row is (0, 0, 0, 1).
+    pub fn from_matrix(matrix: Mat4) -> Self {
+        Self(Affine3A::from_mat4(matrix))
+    }
+
+    /// A translation.
+    pub fn from_translation(translation: Vec3) -> Self {
+        Self(Affine3A::from_translation(translation))
+    }
+
+    /// The world matrix (`world_from_local`).
+    #[inline]
+    pub fn to_matrix(&self) -> Mat4 {
+        Mat4::from(self.0)
+    }
+
+    /// The world matrix as an affine transform.
+    #[inline]
+    pub fn affine(&self) -> Affine3A {
+        self.0
+    }
+
+    /// The world-space position of the local origin.
+    #[inline]
+    pub fn translation(&self) -> Vec3 {
+        self.0.translation.into()
+    }
+
+    /// Local +Z in world space (not normalised when scaled).
+    #[inline]
+    pub fn forward(&self) -> Vec3 {
+        self.0.matrix3.z_axis.into()
+    }
+
+    /// `self × local`.
+    #[inline]
+    pub fn mul_transform(&self, local: &Transform) -> Self {
+        Self(self.0 * local.to_affine())
+    }
+
+    /// The matrix that takes local normals to world normals: the inverse-transpose of the
+    /// upper 3×3.
+    ///
+    /// Never NaN. When the 3×3 is singular (a zero scale) or not finite, the inverse does not
+    /// exist; the fallback is then the cofactor matrix scaled to a largest element of 1 — it
+    /// still maps the normals of the faces that keep an area (those of a squashed axis) to
+    /// the right direction — or the identity when even that is zero or not finite.
+    pub fn normal_matrix(&self) -> Mat3 {
+        let m = Mat3::from(self.0.matrix3);
+        let det = m.determinant();
+        let scale = m.x_axis.length() * m.y_axis.length() * m.z_axis.length();
+        if det.is_finite() && scale.is_finite() && det.abs() > 1e-12 * scale && scale > 0.0 {
+            let n = m.inverse().transpose();
+            if n.is_finite() {
+                return n;
+            }
+        }
+        let cofactor = Mat3::from_cols(
+            m.y_axis.cross(m.z_axis),
+            m.z_axis.cross(m.x_axis),
+            m.x_axis.cross(m.y_axis),
+        );
+        let largest = cofactor
+            .to_cols_array()
+            .iter()
+            .fold(0.0f32, |acc, v| acc.max(v.abs()));
+        if largest.is_finite() && largest > 0.0 {
+            let n = cofactor * (1.0 / largest);
+            if n.is_finite() {
+                return n;
+            }
+        }
+        Mat3::IDENTITY
+    }
+
+    /// `true` when the world matrix mirrors (negative determinant): triangle winding flips.
+    pub fn is_mirrored(&self) -> bool {
+        self.0.matrix3.determinant() < 0.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use glam::Quat;
+
+    #[test]
+    fn normal_matrix_is_inverse_transpose_under_non_uniform_scale() {
+        let g = GlobalTransform::from(
+            Transform::from_rotation(Quat::from_rotation_z(0.7))
+                .with_scale(Vec3::new(1.0, 4.0, 0.5)),
+        );
+        let m = Mat3::from(g.affine().matrix3);
+        assert!(g.normal_matrix().abs_diff_eq(m.inverse().transpose(), 1e-5));
+        // A normal stays perpendicular to a transformed tangent.
+        let (tangent, normal) = (Vec3::new(1.0, 1.0, 0.0), Vec3::new(1.0, -1.0, 0.0));
+        let dot = (m * tangent).dot(g.normal_matrix() * normal);
+        assert!(
+            dot.abs() < 1e-5,
+            "normal perpendicular after transform, dot = {dot}"
+        );
+    }
+
+    #[test]
+    fn normal_matrix_of_zero_scale_is_finite() {
+        for scale in [Vec3::ZERO, Vec3::new(0.0, 1.0, 1.0), Vec3::splat(f32::NAN)] {
+            let g = GlobalTransform::from(Transform::from_scale(scale));
+            assert!(g.normal_matrix().is_finite(), "scale {scale}: no NaN");
+        }
+        let flat = GlobalTransform::from(Transform::from_scale(Vec3::new(0.0, 1.0, 1.0)));
+        let n = (flat.normal_matrix() * Vec3::X).normalize();
+        assert!(
+            n.abs_diff_eq(Vec3::X, 1e-6),
+            "a squashed axis keeps its face normal"
+        );
+    }
+}

@@ -1,0 +1,734 @@
+//! Transform propagation.
+use super::{GlobalTransform, Transform};
+use bevy_ecs::{
+    entity::{Entity, EntityHashSet},
+    hierarchy::{ChildOf, Children},
+    lifecycle::RemovedComponents,
+    query::Changed,
+    system::{Local, Query},
+};
+use glam::Affine3A;
+
+/// Writes every [`GlobalTransform`] from the [`Transform`]s and the `ChildOf` hierarchy:
+/// `world = parent_world × local`; a root (no `ChildOf`, or a parent without a `Transform`)
+/// uses its own matrix.
+///
+/// One system, usable in any `Schedule` (the [`TransformPlugin`](super::TransformPlugin) puts
+/// it in `PostUpdate`). In a single run it picks up everything that happened since its last
+/// run: changed [`Transform`]s at any depth, new entities, new children, reparenting
+/// (`ChildOf` inserted or replaced), `ChildOf` removed (the entity becomes a root) and
+/// despawned parents.
+///
+/// **Reads** `Transform` (its change ticks), `ChildOf`, `Children` (their change ticks) and
+/// removed `ChildOf`s. **Writes** `GlobalTransform`. **Runs after** everything that moves or
+/// reparents entities in the frame.
+///
+/// # Cost
+///
+/// Work is proportional to what changed: one scan of `Transform` change ticks, then only the
+/// subtrees below changed entities are recomputed, each once even when several of its
+/// members changed. An unchanged scene costs the scan alone.
+///
+/// # Robustness
+///
+/// - Iterative: no recursion, so a 100,000-deep chain is fine.
+/// - `ChildOf` cycles (bevy_ecs does not prevent cycles of two or more entities) are detected
+///   while walking up from a changed entity. The members of the cycle and everything hanging
+///   below it keep their last world matrix, and one error is logged per cycle.
+pub fn propagate_transforms(
+    mut state: Local<PropagationState>,
+    changed: Query<Entity, Changed<Transform>>,
+    new_children: Query<&Children, Changed<Children>>,
+    mut orphaned: RemovedComponents<ChildOf>,
+    parents: Query<&ChildOf>,
+    mut nodes: Query<(&Transform, &mut GlobalTransform, Option<&Children>)>,
+) {
+    let state = &mut *state;
+    state.begin_run();
+
+    // 1. Seeds: entities whose own matrix or parentage changed since the last run.
+    for entity in &changed {
+        state.seed(entity);
+    }
+    // A parent whose `Children` changed gained a child (spawned or reparented to it), so
+    // each of its children is recomputed. Those that only lost a child need nothing, but
+    // recomputing is harmless.
+    for children in &new_children {
+        for &child in children {
+            state.seed(child);
+        }
+    }
+    for entity in orphaned.read() {
+        if nodes.contains(entity) {
+            state.seed(entity);
+        }
+    }
+    if state.seeds.is_empty() {
+        return;
+    }
+
+    // 2. Keep only the topmost seeds: a seed below another seed is recomputed from above.
+    let mut seeds = std::mem::take(&mut state.seeds);
+    let mut found_cycle = false;
+    for &seed in &seeds {
+        if state.resolve(seed, &parents, &nodes) == Resolution::Cycle {
+            found_cycle = true;
+            state.report_cycle(seed);
+        }
+    }
+    if !found_cycle {
+        state.reported_cycles.clear();
+    }
+
+    // 3. Recompute each topmost seed and everything below it, depth first, without recursion.
+    let mut stack = std::mem::take(&mut state.stack);
+    for &seed in &seeds {
+        if state.flags(seed) & CLEAR == 0 {
+            continue;
+        }
+        let parent_world = parents
+            .get(seed)
+            .ok()
+            .and_then(|child_of| nodes.get(child_of.parent()).ok())
+            .map_or(Affine3A::IDENTITY, |(_, global, _)| global.affine());
+        stack.push((seed, parent_world));
+        while let Some((entity, parent_world)) = stack.pop() {
+            if !state.mark_done(entity) {
+                continue;
+            }
+            let Ok((transform, mut global, children)) = nodes.get_mut(entity) else {
+                continue;
+            };
+            let world = parent_world * transform.to_affine();
+            *global = GlobalTransform::from_affine(world);
+            if let Some(children) = children {
+                stack.extend(children.iter().map(|&child| (child, world)));
+            }
+        }
+    }
+    seeds.clear();
+    state.seeds = seeds;
+    state.stack = stack;
+}
+
+/// The seed itself changed this run.
+const SEED: u8 = 1;
+/// A strict ancestor is a seed: recomputed from above.
+const COVERED: u8 = 2;
+/// No strict ancestor is a seed and the chain of parents ends at a root.
+const CLEAR: u8 = 4;
+/// The chain of parents loops, or reaches a loop.
+const CYCLE: u8 = 8;
+/// Being walked right now.
+const ON_PATH: u8 = 16;
+/// World matrix written this run.
+const DONE: u8 = 32;
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Resolution {
+    Covered,
+    Clear,
+    Cycle,
+}
+
+impl Resolution {
+    fn flag(self) -> u8 {
+        match self {
+            Self::Covered => COVERED,
+            Self::Clear => CLEAR,
+            Self::Cycle => CYCLE,
+        }
+    }
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Mark {
+    run: u32,
+    flags: u8,
+}
+
+/// Scratch memory of [`propagate_transforms`], kept between runs so a frame allocates nothing.
+#[derive(Debug, Default)]
+pub struct PropagationState {
+    /// Which run this is; marks from older runs are stale and read as empty.
+    run: u32,
+    /// Per-entity flags, indexed by entity index.
+    marks: Vec<Mark>,
+    seeds: Vec<Entity>,
+    path: Vec<Entity>,
+    stack: Vec<(Entity, Affine3A)>,
+    reported_cycles: EntityHashSet,
+}
+
+impl PropagationState {
+    fn begin_run(&mut self) {
+        self.run = self.run.wrapping_add(1);
+        if self.run == 0 {
+            // Marks from 2^32 runs ago would read as current.
+            self.marks.fill(Mark::default());
+            self.run = 1;
+        }
+    }
+
+    #[inline]
+    fn flags(&self, entity: Entity) -> u8 {
+        match self.marks.get(entity.index_u32() as usize) {
+            Some(mark) if mark.run == self.run => mark.flags,
+            _ => 0,
+        }
+    }
+
+    #[inline]
+    fn mark_mut(&mut self, entity: Entity) -> &mut u8 {
+        let index = entity.index_u32() as usize;
+        if index >= self.marks.len() {
+            self.marks.resize(index + 1, Mark::default());
+        }
+        let run = self.run;
+        let mark = &mut self.marks[index];
+        if mark.run != run {
+            *mark = Mark { run, flags: 0 };
+        }
+        &mut mark.flags
+    }
+
+    #[inline]
+    fn seed(&mut self, entity: Entity) {
+        let flags = self.mark_mut(entity);
+        if *flags & SEED == 0 {
+            *flags |= SEED;
+            self.seeds.push(entity);
+        }
+    }
+
+    /// Returns `false` when the entity was already written this run.
+    #[inline]
+    fn mark_done(&mut self, entity: Entity) -> bool {
+        let flags = self.mark_mut(entity);
+        let first = *flags & DONE == 0;
+        *flags |= DONE;
+        first
+    }
+
+    /// Walks up from `seed` until it meets another seed (covered), an already resolved entity,
+    /// a root (clear), or an entity already on the walk (a cycle). Every entity walked gets the
+    /// answer, so each entity is walked at most once per run.
+    fn resolve(
+        &mut self,
+        seed: Entity,
+        parents: &Query<&ChildOf>,
+        nodes: &Query<(&Transform, &mut GlobalTransform, Option<&Children>)>,
+    ) -> Resolution {
+        if let Some(known) = resolution_of(self.flags(seed)) {
+            return known;
+        }
+        self.path.clear();
+        self.path.push(seed);
+        *self.mark_mut(seed) |= ON_PATH;
+        let mut current = seed;
+        let resolution = loop {
+            let Ok(child_of) = parents.get(current) else {
+                break Resolution::Clear;
+            };
+            let parent = child_of.parent();
+            if !nodes.contains(parent) {
+                break Resolution::Clear;
+            }
+            let flags = self.flags(parent);
+            if flags & ON_PATH != 0 {
+                break Resolution::Cycle;
+            }
+            if flags & SEED != 0 {
+                break Resolution::Covered;
+            }
+            if let Some(known) = resolution_of(flags) {
+                break known;
+            }
+            *self.mark_mut(parent) |= ON_PATH;
+            self.path.push(parent);
+            current = parent;
+        };
+        let mut path = std::mem::take(&mut self.path);
+        for &entity in &path {
+            let flags = self.mark_mut(entity);
+            *flags = (*flags & !ON_PATH) | resolution.flag();
+        }
+        path.clear();
+        self.path = path;
+        resolution
+    }
+
+    fn report_cycle(&mut self, seed: Entity) {
+        if self.reported_cycles.insert(seed) {
+            log::error!(
+                "transform hierarchy: entity {seed} is in or below a ChildOf cycle; \
+                 its world matrix and those of the cycle are left unchanged until it is broken"
+            );
+        }
+    }
+}
+
+fn resolution_of(flags: u8) -> Option<Resolution> {
+    if flags & CYCLE != 0 {
+        Some(Resolution::Cycle)
+    } else if flags & COVERED != 0 {
+        Some(Resolution::Covered)
+    } else if flags & CLEAR != 0 {
+        Some(Resolution::Clear)
+    } else {
+        None
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use bevy_ecs::{prelude::*, world::World};
+    use glam::{Mat3, Mat4, Quat, Vec3};
+    use std::f32::consts::{FRAC_PI_2, PI};
+
+    fn schedule() -> Schedule {
+        let mut schedule = Schedule::default();
+        schedule.add_systems(propagate_transforms);
+        schedule
+    }
+
+    /// Runs the system, then clears trackers as the app does at the end of a frame.
+    fn run(world: &mut World, schedule: &mut Schedule) {
+        schedule.run(world);
+        world.clear_trackers();
+    }
+
+    fn world_of(world: &World, entity: Entity) -> Mat4 {
+        world
+            .get::<GlobalTransform>(entity)
+            .map(GlobalTransform::to_matrix)
+            .unwrap_or(Mat4::NAN)
+    }
+
+    fn local(world: &World, entity: Entity) -> Mat4 {
+        world
+            .get::<Transform>(entity)
+            .map(Transform::to_matrix)
+            .unwrap_or(Mat4::NAN)
+    }
+
+    #[track_caller]
+    fn assert_mat(actual: Mat4, expected: Mat4, what: &str) {
+        assert!(
+            actual.abs_diff_eq(expected, 1e-4),
+            "{what}:\n expected {expected}\n   actual {actual}"
+        );
+    }
+
+    fn moved() -> Transform {
+        Transform::from_xyz(1.0, -2.0, 3.0)
+            .with_rotation(Quat::from_rotation_y(0.6) * Quat::from_rotation_x(0.3))
+            .with_scale(Vec3::new(2.0, 2.0, 2.0))
+    }
+
+    #[test]
+    fn root_gets_its_own_matrix() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let root = world.spawn(moved()).id();
+        run(&mut world, &mut s);
+        assert_mat(
+            world_of(&world, root),
+            moved().to_matrix(),
+            "root world = local",
+        );
+    }
+
+    #[test]
+    fn child_follows_parent_translation_rotation_and_scale() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let parent = world.spawn(Transform::IDENTITY).id();
+        let child = world
+            .spawn((Transform::from_xyz(0.0, 0.0, 1.0), ChildOf(parent)))
+            .id();
+        run(&mut world, &mut s);
+        assert_mat(
+            world_of(&world, child),
+            local(&world, child),
+            "identity parent",
+        );
+
+        for (what, parent_local) in [
+            ("translation", Transform::from_xyz(5.0, 0.0, 0.0)),
+            (
+                "rotation",
+                Transform::from_rotation(Quat::from_rotation_y(FRAC_PI_2)),
+            ),
+            ("scale", Transform::from_scale(Vec3::splat(3.0))),
+        ] {
+            *world.entity_mut(parent).get_mut::<Transform>().unwrap() = parent_local;
+            run(&mut world, &mut s);
+            assert_mat(
+                world_of(&world, child),
+                parent_local.to_matrix() * local(&world, child),
+                what,
+            );
+        }
+        // Rotating +Y by 90° takes the child's +Z offset to +X.
+        *world.entity_mut(parent).get_mut::<Transform>().unwrap() =
+            Transform::from_rotation(Quat::from_rotation_y(FRAC_PI_2));
+        run(&mut world, &mut s);
+        let position = world.get::<GlobalTransform>(child).unwrap().translation();
+        assert!(
+            position.abs_diff_eq(Vec3::X, 1e-5),
+            "child at {position}, expected +X"
+        );
+    }
+
+    #[test]
+    fn three_levels_and_siblings_compose() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let a = world.spawn(moved()).id();
+        let b = world
+            .spawn((Transform::from_xyz(0.0, 1.0, 0.0), ChildOf(a)))
+            .id();
+        let c1 = world
+            .spawn((
+                Transform::from_rotation(Quat::from_rotation_z(0.4)),
+                ChildOf(b),
+            ))
+            .id();
+        let c2 = world
+            .spawn((Transform::from_scale(Vec3::new(1.0, 2.0, 3.0)), ChildOf(b)))
+            .id();
+        let d = world
+            .spawn((Transform::from_xyz(0.5, 0.0, 0.0), ChildOf(c1)))
+            .id();
+        run(&mut world, &mut s);
+        let wb = local(&world, a) * local(&world, b);
+        assert_mat(world_of(&world, b), wb, "level 2");
+        assert_mat(world_of(&world, c1), wb * local(&world, c1), "sibling 1");
+        assert_mat(world_of(&world, c2), wb * local(&world, c2), "sibling 2");
+        assert_mat(
+            world_of(&world, d),
+            wb * local(&world, c1) * local(&world, d),
+            "level 4",
+        );
+
+        // A change in the middle reaches everything below it, and nothing above.
+        world
+            .entity_mut(b)
+            .get_mut::<Transform>()
+            .unwrap()
+            .translation = Vec3::new(0.0, 9.0, 0.0);
+        run(&mut world, &mut s);
+        let wb = local(&world, a) * local(&world, b);
+        assert_mat(
+            world_of(&world, d),
+            wb * local(&world, c1) * local(&world, d),
+            "after middle change",
+        );
+        assert_mat(world_of(&world, a), local(&world, a), "ancestor untouched");
+    }
+
+    #[test]
+    fn reparenting_moves_the_subtree_in_the_same_run() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let p1 = world.spawn(Transform::from_xyz(10.0, 0.0, 0.0)).id();
+        let p2 = world.spawn(Transform::from_xyz(0.0, 20.0, 0.0)).id();
+        let child = world
+            .spawn((Transform::from_xyz(1.0, 0.0, 0.0), ChildOf(p1)))
+            .id();
+        let grandchild = world
+            .spawn((Transform::from_xyz(0.0, 0.0, 1.0), ChildOf(child)))
+            .id();
+        run(&mut world, &mut s);
+        world.entity_mut(child).insert(ChildOf(p2));
+        run(&mut world, &mut s);
+        assert_mat(
+            world_of(&world, grandchild),
+            local(&world, p2) * local(&world, child) * local(&world, grandchild),
+            "grandchild follows the new parent",
+        );
+    }
+
+    #[test]
+    fn removing_child_of_makes_a_root_in_the_same_run() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let parent = world.spawn(Transform::from_xyz(10.0, 0.0, 0.0)).id();
+        let child = world
+            .spawn((Transform::from_xyz(1.0, 0.0, 0.0), ChildOf(parent)))
+            .id();
+        run(&mut world, &mut s);
+        world.entity_mut(child).remove::<ChildOf>();
+        run(&mut world, &mut s);
+        assert_mat(
+            world_of(&world, child),
+            local(&world, child),
+            "orphan is a root",
+        );
+    }
+
+    #[test]
+    fn despawning_a_parent_leaves_other_trees_correct() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let doomed = world.spawn(Transform::from_xyz(10.0, 0.0, 0.0)).id();
+        let doomed_child = world
+            .spawn((Transform::from_xyz(1.0, 0.0, 0.0), ChildOf(doomed)))
+            .id();
+        let keep = world.spawn(Transform::from_xyz(0.0, 5.0, 0.0)).id();
+        let kept_child = world
+            .spawn((Transform::from_xyz(0.0, 1.0, 0.0), ChildOf(keep)))
+            .id();
+        run(&mut world, &mut s);
+        world.despawn(doomed);
+        // Move the survivor in the same frame.
+        world
+            .entity_mut(keep)
+            .get_mut::<Transform>()
+            .unwrap()
+            .translation
+            .x = 3.0;
+        run(&mut world, &mut s);
+        assert!(
+            world.get_entity(doomed_child).is_err(),
+            "children are despawned with their parent"
+        );
+        assert_mat(
+            world_of(&world, kept_child),
+            local(&world, keep) * local(&world, kept_child),
+            "other tree",
+        );
+    }
+
+    #[test]
+    fn new_children_get_world_matrices_in_the_same_run() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let parent = world.spawn(moved()).id();
+        run(&mut world, &mut s);
+        let child = world
+            .spawn((Transform::from_xyz(0.0, 1.0, 0.0), ChildOf(parent)))
+            .id();
+        // An existing entity adopted by the parent, its local unchanged.
+        let adopted = world.spawn(Transform::from_xyz(2.0, 0.0, 0.0)).id();
+        run(&mut world, &mut s);
+        world.entity_mut(adopted).insert(ChildOf(parent));
+        run(&mut world, &mut s);
+        assert_mat(
+            world_of(&world, child),
+            local(&world, parent) * local(&world, child),
+            "new child",
+        );
+        assert_mat(
+            world_of(&world, adopted),
+            local(&world, parent) * local(&world, adopted),
+            "adopted child",
+        );
+    }
+
+    #[test]
+    fn parent_without_transform_counts_as_a_root() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let group = world.spawn_empty().id();
+        let child = world.spawn((moved(), ChildOf(group))).id();
+        run(&mut world, &mut s);
+        assert_mat(
+            world_of(&world, child),
+            moved().to_matrix(),
+            "no parent matrix",
+        );
+    }
+
+    #[test]
+    fn unchanged_entities_are_not_rewritten() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let a = world.spawn(Transform::IDENTITY).id();
+        let a_child = world.spawn((Transform::IDENTITY, ChildOf(a))).id();
+        let b = world.spawn(Transform::IDENTITY).id();
+        let b_child = world.spawn((Transform::IDENTITY, ChildOf(b))).id();
+        run(&mut world, &mut s);
+        world
+            .entity_mut(a)
+            .get_mut::<Transform>()
+            .unwrap()
+            .translation
+            .x = 1.0;
+        let tick = |world: &World, e: Entity| {
+            world
+                .entity(e)
+                .get_change_ticks::<GlobalTransform>()
+                .map(|t| t.changed)
+        };
+        let before: Vec<_> = [a, a_child, b, b_child]
+            .iter()
+            .map(|&e| tick(&world, e))
+            .collect();
+        run(&mut world, &mut s);
+        let after: Vec<_> = [a, a_child, b, b_child]
+            .iter()
+            .map(|&e| tick(&world, e))
+            .collect();
+        let written = |i: usize| before[i] != after[i];
+        let (a, a_child, b, b_child) = (0, 1, 2, 3);
+        assert!(written(a) && written(a_child), "changed tree recomputed");
+        assert!(
+            !written(b) && !written(b_child),
+            "static tree must not be touched"
+        );
+    }
+
+    #[test]
+    fn non_uniform_scale_with_rotation_gives_a_correct_normal_matrix() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let parent = world
+            .spawn(Transform::from_scale(Vec3::new(1.0, 5.0, 1.0)))
+            .id();
+        let child = world
+            .spawn((
+                Transform::from_rotation(Quat::from_rotation_z(PI / 4.0)),
+                ChildOf(parent),
+            ))
+            .id();
+        run(&mut world, &mut s);
+        let g = *world.get::<GlobalTransform>(child).unwrap();
+        let m = Mat3::from_mat4(g.to_matrix());
+        assert!(g.normal_matrix().abs_diff_eq(m.inverse().transpose(), 1e-5));
+        // The surface y = x (tangent (1,1,0), normal (1,-1,0) locally) stays perpendicular.
+        let t = m * Vec3::new(1.0, 1.0, 0.0);
+        let n = g.normal_matrix() * Vec3::new(1.0, -1.0, 0.0);
+        assert!(
+            t.dot(n).abs() < 1e-4,
+            "normal ⟂ tangent, dot = {}",
+            t.dot(n)
+        );
+    }
+
+    #[test]
+    fn zero_scale_parent_gives_finite_matrices() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let parent = world.spawn(Transform::from_scale(Vec3::ZERO)).id();
+        let child = world.spawn((moved(), ChildOf(parent))).id();
+        run(&mut world, &mut s);
+        let g = world.get::<GlobalTransform>(child).unwrap();
+        assert!(g.to_matrix().is_finite(), "world matrix finite");
+        assert!(g.normal_matrix().is_finite(), "normal matrix finite");
+    }
+
+    #[test]
+    fn mirrored_scale_flips_determinant_and_keeps_normals_outward() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let parent = world
+            .spawn(Transform::from_scale(Vec3::new(-1.0, 1.0, 1.0)))
+            .id();
+        let child = world.spawn((Transform::IDENTITY, ChildOf(parent))).id();
+        let unmirrored = world.spawn(Transform::IDENTITY).id();
+        run(&mut world, &mut s);
+        let g = *world.get::<GlobalTransform>(child).unwrap();
+        assert!(g.is_mirrored(), "negative determinant inherited");
+        assert!(
+            !world
+                .get::<GlobalTransform>(unmirrored)
+                .unwrap()
+                .is_mirrored()
+        );
+        // The +X face moves to -X; its outward normal must point to -X.
+        let n = g.normal_matrix() * Vec3::X;
+        assert!(n.abs_diff_eq(-Vec3::X, 1e-6), "mirrored normal {n}");
+    }
+
+    #[test]
+    fn cycle_neither_hangs_nor_panics_and_keeps_last_matrices() {
+        let mut world = World::new();
+        let mut s = schedule();
+        let a = world.spawn(Transform::from_xyz(1.0, 0.0, 0.0)).id();
+        let b = world
+            .spawn((Transform::from_xyz(0.0, 1.0, 0.0), ChildOf(a)))
+            .id();
+        let below = world
+            .spawn((Transform::from_xyz(0.0, 0.0, 1.0), ChildOf(b)))
+            .id();
+        let bystander = world.spawn(Transform::IDENTITY).id();
+        run(&mut world, &mut s);
+        let (wa, wb, wbelow) = (
+            world_of(&world, a),
+            world_of(&world, b),
+            world_of(&world, below),
+        );
+        world.entity_mut(a).insert(ChildOf(b)); // a -> b -> a
+        world
+            .entity_mut(a)
+            .get_mut::<Transform>()
+            .unwrap()
+            .translation
+            .x = 7.0;
+        world
+            .entity_mut(below)
+            .get_mut::<Transform>()
+            .unwrap()
+            .translation
+            .z = 7.0;
+        world
+            .entity_mut(bystander)
+            .get_mut::<Transform>()
+            .unwrap()
+            .translation
+            .y = 2.0;
+        for _ in 0..3 {
+            run(&mut world, &mut s);
+        }
+        assert_mat(world_of(&world, a), wa, "cycle member a keeps its matrix");
+        assert_mat(world_of(&world, b), wb, "cycle member b keeps its matrix");
+        assert_mat(
+            world_of(&world, below),
+            wbelow,
+            "entity below the cycle too",
+        );
+        assert_mat(
+            world_of(&world, bystander),
+            local(&world, bystander),
+            "the rest of the world still propagates",
+        );
+        // Breaking the cycle heals it.
+        world.entity_mut(a).remove::<ChildOf>();
+        run(&mut world, &mut s);
+        assert_mat(world_of(&world, a), local(&world, a), "a is a root again");
+        assert_mat(
+            world_of(&world, below),
+            local(&world, a) * local(&world, b) * local(&world, below),
+            "healed chain",
+        );
+    }
+
+    #[test]
+    fn hundred_thousand_deep_chain_propagates_without_recursion() {
+        const DEPTH: usize = 100_000;
+        let mut world = World::new();
+        let mut s = schedule();
+        let root = world.spawn(Transform::from_xyz(0.0, 0.0, 0.0)).id();
+        let mut last = root;
+        for _ in 1..DEPTH {
+            last = world
+                .spawn((Transform::from_xyz(1.0, 0.0, 0.0), ChildOf(last)))
+                .id();
+        }
+        run(&mut world, &mut s);
+        let x = world.get::<GlobalTransform>(last).unwrap().translation().x;
+        assert_eq!(x, (DEPTH - 1) as f32, "leaf at the sum of the offsets");
+        world
+            .entity_mut(root)
+            .get_mut::<Transform>()
+            .unwrap()
+            .translation
+            .y = 5.0;
+        run(&mut world, &mut s);
+        let y = world.get::<GlobalTransform>(last).unwrap().translation().y;
+        assert_eq!(y, 5.0, "root move reaches the leaf");
+    }
+}
