@@ -4,10 +4,59 @@ use bevy_ecs::{
     entity::{Entity, EntityHashSet},
     hierarchy::{ChildOf, Children},
     lifecycle::RemovedComponents,
-    query::Changed,
-    system::{Local, Query},
+    query::{Changed, Has, Or, With, Without},
+    system::{Local, ParamSet, Query},
 };
+use bevy_tasks::{ComputeTaskPool, TaskPool};
 use glam::Affine3A;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+/// Entities in a hierarchy whose `Transform` changed.
+type ChangedInHierarchy<'w, 's> =
+    Query<'w, 's, Entity, (Changed<Transform>, Or<(With<ChildOf>, With<Children>)>)>;
+
+/// Entities with no parent and no children: their world matrix is their local matrix.
+type SimpleQuery<'w, 's> = Query<
+    'w,
+    's,
+    (&'static Transform, &'static mut GlobalTransform),
+    (Changed<Transform>, Without<ChildOf>, Without<Children>),
+>;
+
+/// Every transformed entity, with what the traversal needs.
+type NodeQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        &'static Transform,
+        &'static mut GlobalTransform,
+        Option<&'static Children>,
+        Option<&'static ChildOf>,
+    ),
+>;
+
+/// Children of every transformed entity, for the linear sweep.
+type ChildQuery<'w, 's> = Query<
+    'w,
+    's,
+    (
+        Entity,
+        &'static Transform,
+        &'static mut GlobalTransform,
+        &'static ChildOf,
+        Has<Children>,
+    ),
+>;
+
+/// The linear sweep over all children pays off once the changed tops have at least
+/// 1/`LINEAR_MIN_SHARE` of all children directly below them...
+const LINEAR_MIN_SHARE: usize = 10;
+/// ...and at least this many.
+const LINEAR_MIN_CHILDREN: usize = 1024;
+/// Below this many changed subtrees, propagation stays on the calling thread.
+const PARALLEL_MIN_SUBTREES: usize = 64;
+/// Subtrees a worker takes at a time.
+const SUBTREES_PER_CHUNK: usize = 16;
 
 /// Writes every [`GlobalTransform`] from the [`Transform`]s and the `ChildOf` hierarchy:
 /// `world = parent_world × local`; a root (no `ChildOf`, or a parent without a `Transform`)
@@ -27,7 +76,9 @@ use glam::Affine3A;
 ///
 /// Work is proportional to what changed: one scan of `Transform` change ticks, then only the
 /// subtrees below changed entities are recomputed, each once even when several of its
-/// members changed. An unchanged scene costs the scan alone.
+/// members changed. An unchanged scene costs the scan alone. Entities with neither parent
+/// nor children are updated in a linear pass; many changed subtrees are shared out over
+/// the [`ComputeTaskPool`]'s threads.
 ///
 /// # Robustness
 ///
@@ -35,18 +86,26 @@ use glam::Affine3A;
 /// - `ChildOf` cycles (bevy_ecs does not prevent cycles of two or more entities) are detected
 ///   while walking up from a changed entity. The members of the cycle and everything hanging
 ///   below it keep their last world matrix, and one error is logged per cycle.
+/// - A child is only reached through the parent its own `ChildOf` names, so an inconsistent
+///   `Children` list can neither loop nor write an entity twice.
 pub fn propagate_transforms(
     mut state: Local<PropagationState>,
-    changed: Query<Entity, Changed<Transform>>,
+    changed: ChangedInHierarchy,
     new_children: Query<&Children, Changed<Children>>,
     mut orphaned: RemovedComponents<ChildOf>,
     parents: Query<&ChildOf>,
-    mut nodes: Query<(&Transform, &mut GlobalTransform, Option<&Children>)>,
+    mut queries: ParamSet<(SimpleQuery, NodeQuery, ChildQuery)>,
 ) {
+    // Entities outside any hierarchy: one linear pass, no bookkeeping.
+    for (transform, mut global) in &mut queries.p0() {
+        *global = GlobalTransform::from(*transform);
+    }
+
     let state = &mut *state;
     state.begin_run();
+    let mut nodes = queries.p1();
 
-    // 1. Seeds: entities whose own matrix or parentage changed since the last run.
+    // 1. Seeds: entities in a hierarchy whose own matrix or parentage changed.
     for entity in &changed {
         state.seed(entity);
     }
@@ -70,45 +129,185 @@ pub fn propagate_transforms(
     // 2. Keep only the topmost seeds: a seed below another seed is recomputed from above.
     let mut seeds = std::mem::take(&mut state.seeds);
     let mut found_cycle = false;
+    let mut tops = std::mem::take(&mut state.tops);
     for &seed in &seeds {
-        if state.resolve(seed, &parents, &nodes) == Resolution::Cycle {
-            found_cycle = true;
-            state.report_cycle(seed);
+        match state.resolve(seed, &parents, &nodes) {
+            Resolution::Clear => {
+                let parent_world = parents
+                    .get(seed)
+                    .ok()
+                    .and_then(|child_of| nodes.get(child_of.parent()).ok())
+                    .map_or(Affine3A::IDENTITY, |(_, global, _, _)| global.affine());
+                tops.push((seed, parent_world));
+            }
+            Resolution::Covered => {}
+            Resolution::Cycle => {
+                found_cycle = true;
+                state.report_cycle(seed);
+            }
         }
     }
     if !found_cycle {
         state.reported_cycles.clear();
     }
+    seeds.clear();
+    state.seeds = seeds;
 
-    // 3. Recompute each topmost seed and everything below it, depth first, without recursion.
-    let mut stack = std::mem::take(&mut state.stack);
-    for &seed in &seeds {
-        if state.flags(seed) & CLEAR == 0 {
-            continue;
-        }
-        let parent_world = parents
-            .get(seed)
-            .ok()
-            .and_then(|child_of| nodes.get(child_of.parent()).ok())
-            .map_or(Affine3A::IDENTITY, |(_, global, _)| global.affine());
-        stack.push((seed, parent_world));
-        while let Some((entity, parent_world)) = stack.pop() {
-            if !state.mark_done(entity) {
-                continue;
-            }
-            let Ok((transform, mut global, children)) = nodes.get_mut(entity) else {
+    // 3. Recompute each topmost seed and everything below it.
+    let mut work = std::mem::take(&mut state.work);
+    let first_level: usize = tops
+        .iter()
+        .filter_map(|&(top, _)| nodes.get(top).ok())
+        .map(|(_, _, children, _)| children.map_or(0, |c| c.len()))
+        .sum();
+    if first_level >= LINEAR_MIN_CHILDREN
+        && first_level.saturating_mul(LINEAR_MIN_SHARE) >= parents.count()
+    {
+        // Many children to recompute: compute the tops, then sweep every child entity in
+        // storage order (linear, cache friendly) instead of looking each one up.
+        for &(top, parent_world) in &tops {
+            let Ok((transform, mut global, children, _)) = nodes.get_mut(top) else {
                 continue;
             };
             let world = parent_world * transform.to_affine();
             *global = GlobalTransform::from_affine(world);
-            if let Some(children) = children {
-                stack.extend(children.iter().map(|&child| (child, world)));
+            if children.is_some() {
+                state.set_fresh(top, world);
+            }
+        }
+        let fresh = &state.fresh;
+        let run = state.run;
+        for (child, transform, mut global, child_of, has_children) in &mut queries.p2() {
+            let Some(parent_world) = fresh_world(fresh, run, child_of.parent()) else {
+                continue;
+            };
+            let world = parent_world * transform.to_affine();
+            *global = GlobalTransform::from_affine(world);
+            if has_children {
+                work.push(Work::Below(child, world));
+            }
+        }
+    } else {
+        work.extend(
+            tops.iter()
+                .map(|&(top, parent_world)| Work::Top(top, parent_world)),
+        );
+    }
+    tops.clear();
+    state.tops = tops;
+
+    // 4. Depth-first below what is left, without recursion; many subtrees are shared out
+    //    over worker threads.
+    let nodes = queries.p1();
+    let pool = ComputeTaskPool::get_or_init(TaskPool::default);
+    let threads = pool.thread_num();
+    if work.len() >= PARALLEL_MIN_SUBTREES && threads > 1 {
+        let next_chunk = AtomicUsize::new(0);
+        let (work, nodes, next_chunk) = (&work, &nodes, &next_chunk);
+        let worker = move || {
+            let mut stack = Vec::new();
+            loop {
+                let start = next_chunk.fetch_add(SUBTREES_PER_CHUNK, Ordering::Relaxed);
+                let Some(chunk) = work.get(start..(start + SUBTREES_PER_CHUNK).min(work.len()))
+                else {
+                    break;
+                };
+                for &item in chunk {
+                    // SAFETY: the work items are distinct, each is the topmost changed entity
+                    // of its chain (or the child of one, already written), and the traversal
+                    // only follows verified parent links, so no two subtrees share an entity:
+                    // every GlobalTransform is borrowed mutably by one worker, once.
+                    unsafe { propagate_subtree(nodes, item, &mut stack) };
+                }
+            }
+        };
+        pool.scope(|scope| {
+            for _ in 0..threads {
+                scope.spawn(async move { worker() });
+            }
+        });
+    } else {
+        let mut stack = Vec::new();
+        for &item in &work {
+            // SAFETY: as above; here a single thread visits the disjoint subtrees in turn.
+            unsafe { propagate_subtree(&nodes, item, &mut stack) };
+        }
+    }
+    work.clear();
+    state.work = work;
+}
+
+/// Where depth-first propagation starts.
+#[derive(Debug, Clone, Copy)]
+enum Work {
+    /// Write this entity (from its parent's world matrix) and everything below it.
+    Top(Entity, Affine3A),
+    /// This entity is written already (with this world matrix); write everything below it.
+    Below(Entity, Affine3A),
+}
+
+#[inline]
+fn fresh_world(fresh: &[FreshWorld], run: u32, entity: Entity) -> Option<Affine3A> {
+    match fresh.get(entity.index_u32() as usize) {
+        Some(f) if f.run == run => Some(f.world),
+        _ => None,
+    }
+}
+
+/// Writes the world matrices of a [`Work`] item's subtree.
+///
+/// # Safety
+///
+/// No other reference to the `GlobalTransform` of any entity in the subtree may be alive
+/// while this runs. Children are followed only when their `ChildOf` names the parent they
+/// were reached from, so each entity below the start is visited once.
+unsafe fn propagate_subtree<'q>(
+    nodes: &'q NodeQuery,
+    start: Work,
+    stack: &mut Vec<(&'q Children, Affine3A, Entity)>,
+) {
+    stack.clear();
+    let (entity, world, children) = match start {
+        Work::Top(entity, parent_world) => {
+            // SAFETY: the caller guarantees exclusive access to this subtree.
+            let Ok((transform, mut global, children, _)) = (unsafe { nodes.get_unchecked(entity) })
+            else {
+                return;
+            };
+            let world = parent_world * transform.to_affine();
+            *global = GlobalTransform::from_affine(world);
+            (entity, world, children)
+        }
+        Work::Below(entity, world) => {
+            // SAFETY: as above; only `Children` is read here.
+            let Ok((_, _, children, _)) = (unsafe { nodes.get_unchecked(entity) }) else {
+                return;
+            };
+            (entity, world, children)
+        }
+    };
+    if let Some(children) = children {
+        stack.push((children, world, entity));
+    }
+    while let Some((children, parent_world, parent)) = stack.pop() {
+        for &child in children {
+            // SAFETY: `child` is below the start; the caller guarantees exclusive access, and
+            // the parent check below ensures no entity is fetched twice.
+            let Ok((transform, mut global, grandchildren, child_of)) =
+                (unsafe { nodes.get_unchecked(child) })
+            else {
+                continue;
+            };
+            if child_of.map(ChildOf::parent) != Some(parent) {
+                continue; // listed under a parent it does not name: not this subtree's
+            }
+            let world = parent_world * transform.to_affine();
+            *global = GlobalTransform::from_affine(world);
+            if let Some(grandchildren) = grandchildren {
+                stack.push((grandchildren, world, child));
             }
         }
     }
-    seeds.clear();
-    state.seeds = seeds;
-    state.stack = stack;
 }
 
 /// The seed itself changed this run.
@@ -121,8 +320,6 @@ const CLEAR: u8 = 4;
 const CYCLE: u8 = 8;
 /// Being walked right now.
 const ON_PATH: u8 = 16;
-/// World matrix written this run.
-const DONE: u8 = 32;
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 enum Resolution {
@@ -141,6 +338,12 @@ impl Resolution {
     }
 }
 
+#[derive(Debug, Clone, Copy)]
+struct FreshWorld {
+    run: u32,
+    world: Affine3A,
+}
+
 #[derive(Debug, Clone, Copy, Default)]
 struct Mark {
     run: u32,
@@ -155,8 +358,12 @@ pub struct PropagationState {
     /// Per-entity flags, indexed by entity index.
     marks: Vec<Mark>,
     seeds: Vec<Entity>,
+    /// Topmost seeds with their parent's world matrix.
+    tops: Vec<(Entity, Affine3A)>,
+    /// World matrices written this run by the tops, indexed by entity index.
+    fresh: Vec<FreshWorld>,
+    work: Vec<Work>,
     path: Vec<Entity>,
-    stack: Vec<(Entity, Affine3A)>,
     reported_cycles: EntityHashSet,
 }
 
@@ -166,6 +373,7 @@ impl PropagationState {
         if self.run == 0 {
             // Marks from 2^32 runs ago would read as current.
             self.marks.fill(Mark::default());
+            self.fresh.clear();
             self.run = 1;
         }
     }
@@ -192,6 +400,23 @@ impl PropagationState {
         &mut mark.flags
     }
 
+    fn set_fresh(&mut self, entity: Entity, world: Affine3A) {
+        let index = entity.index_u32() as usize;
+        if index >= self.fresh.len() {
+            self.fresh.resize(
+                index + 1,
+                FreshWorld {
+                    run: 0,
+                    world: Affine3A::IDENTITY,
+                },
+            );
+        }
+        self.fresh[index] = FreshWorld {
+            run: self.run,
+            world,
+        };
+    }
+
     #[inline]
     fn seed(&mut self, entity: Entity) {
         let flags = self.mark_mut(entity);
@@ -201,15 +426,6 @@ impl PropagationState {
         }
     }
 
-    /// Returns `false` when the entity was already written this run.
-    #[inline]
-    fn mark_done(&mut self, entity: Entity) -> bool {
-        let flags = self.mark_mut(entity);
-        let first = *flags & DONE == 0;
-        *flags |= DONE;
-        first
-    }
-
     /// Walks up from `seed` until it meets another seed (covered), an already resolved entity,
     /// a root (clear), or an entity already on the walk (a cycle). Every entity walked gets the
     /// answer, so each entity is walked at most once per run.
@@ -217,7 +433,7 @@ impl PropagationState {
         &mut self,
         seed: Entity,
         parents: &Query<&ChildOf>,
-        nodes: &Query<(&Transform, &mut GlobalTransform, Option<&Children>)>,
+        nodes: &NodeQuery,
     ) -> Resolution {
         if let Some(known) = resolution_of(self.flags(seed)) {
             return known;
