@@ -143,6 +143,16 @@ impl Transform {
         self.rotation = Quat::from_euler(EulerRot::YXZ, yaw_radians, pitch_radians, 0.0);
     }
 
+    /// Rotates about the parent's +Y axis.
+    pub fn rotate_y(&mut self, angle_radians: f32) {
+        self.rotation = Quat::from_rotation_y(angle_radians) * self.rotation;
+    }
+
+    /// Rotates about the local +X axis (pitch).
+    pub fn rotate_local_x(&mut self, angle_radians: f32) {
+        self.rotation *= Quat::from_rotation_x(angle_radians);
+    }
+
     /// This transform applied to a point.
     #[inline]
     pub fn transform_point(&self, point: Vec3) -> Vec3 {
