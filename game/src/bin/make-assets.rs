@@ -1,0 +1,201 @@
+//! Generates the game's meshes and textures, deterministically, and renders previews of them.
+//!
+//! ```text
+//! cargo run --release -p game --bin make-assets                      # write assets/
+//! cargo run --release -p game --bin make-assets -- --preview a.png   # cockpit from the pilot's seat
+//! cargo run --release -p game --bin make-assets -- --preview-world b.png
+//! ```
+//! `--assets DIR` picks another asset folder (default: the workspace's `assets/`). Previews read
+//! the files already written there. See `docs/assets.md`.
+
+mod make_assets;
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{Context, Result, bail};
+use glam::{Mat4, Vec3};
+
+use make_assets::export::{self, AssetSet};
+use make_assets::preview::{self, Camera, Item};
+use make_assets::{cockpit, world};
+
+const PREVIEW_WIDTH: u32 = 1280;
+const PREVIEW_HEIGHT: u32 = 720;
+const SUPERSAMPLE: u32 = 2;
+
+#[derive(Debug, Default)]
+struct Args {
+    assets: Option<PathBuf>,
+    preview: Option<PathBuf>,
+    preview_world: Option<PathBuf>,
+}
+
+fn parse_args() -> Result<Args> {
+    let mut args = Args::default();
+    let mut it = std::env::args().skip(1);
+    while let Some(a) = it.next() {
+        let mut value = |name: &str| {
+            it.next()
+                .map(PathBuf::from)
+                .with_context(|| format!("{name} needs a path"))
+        };
+        match a.as_str() {
+            "--assets" => args.assets = Some(value("--assets")?),
+            "--preview" => args.preview = Some(value("--preview")?),
+            "--preview-world" => args.preview_world = Some(value("--preview-world")?),
+            "-h" | "--help" => {
+                println!(
+                    "usage: make-assets [--assets DIR] [--preview OUT.png] [--preview-world OUT.png]"
+                );
+                std::process::exit(0);
+            }
+            other => bail!("unknown argument {other:?} (try --help)"),
+        }
+    }
+    Ok(args)
+}
+
+fn main() -> Result<()> {
+    let args = parse_args()?;
+    let assets = args.assets.clone().unwrap_or_else(|| {
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("..")
+            .join("assets")
+    });
+    if args.preview.is_none() && args.preview_world.is_none() {
+        return generate(&assets);
+    }
+    if let Some(out) = &args.preview {
+        preview_cockpit(&assets, out)?;
+    }
+    if let Some(out) = &args.preview_world {
+        preview_world(&assets, out)?;
+    }
+    Ok(())
+}
+
+fn generate(assets: &Path) -> Result<()> {
+    let mut sets: Vec<(&str, AssetSet)> = vec![("cockpit", cockpit::build())];
+    for spec in &world::ASTEROIDS {
+        sets.push(("asteroids", world::asteroid(spec)));
+    }
+    sets.push(("station", world::station()));
+    sets.push(("planet", world::terrain()));
+    let mut total = 0u64;
+    for (folder, set) in &sets {
+        let (lo, hi) = set.mesh.bounds();
+        println!(
+            "{folder}/{}: {} triangles, bounds [{:.1} {:.1} {:.1}]..[{:.1} {:.1} {:.1}]",
+            set.name,
+            set.mesh.triangles.len(),
+            lo.x,
+            lo.y,
+            lo.z,
+            hi.x,
+            hi.y,
+            hi.z
+        );
+        for path in export::write_set(&assets.join(folder), set)? {
+            let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+            total += size;
+            println!("  {:>9} bytes  {}", size, path.display());
+        }
+    }
+    println!("total {:.2} MB", total as f64 / 1e6);
+    Ok(())
+}
+
+fn save_preview(image: &image::RgbaImage, out: &Path) -> Result<()> {
+    export::atomic_write(out, &export::png_bytes(image, false)?)?;
+    println!("wrote {}", out.display());
+    Ok(())
+}
+
+/// Light direction (towards the light) in the previews' world space.
+fn light() -> Vec3 {
+    Vec3::new(-0.3, 0.8, -0.5).normalize()
+}
+
+/// The cockpit from the pilot's seat: the camera at the world origin looking along +Z, the mesh
+/// placed with the seed's transform (scale 0.05, 180° about Y, offset (0, −0.8, 2.1)).
+fn preview_cockpit(assets: &Path, out: &Path) -> Result<()> {
+    let camera_from_cockpit = Mat4::from_translation(Vec3::new(0.0, -0.8, 2.1))
+        * Mat4::from_rotation_y(std::f32::consts::PI)
+        * Mat4::from_scale(Vec3::splat(0.05));
+    let item = Item::load(&assets.join("cockpit/cockpit.obj"), camera_from_cockpit)?;
+    let camera = Camera {
+        view_from_world: Mat4::IDENTITY,
+        fov_y_radians: 60f32.to_radians(),
+        near: 0.05,
+    };
+    let image = preview::render(
+        &[item],
+        camera,
+        light(),
+        PREVIEW_WIDTH,
+        PREVIEW_HEIGHT,
+        SUPERSAMPLE,
+    );
+    save_preview(&image, out)
+}
+
+/// The world meshes arranged in one view: the station in front, asteroids around it, the planet
+/// surface far below.
+fn preview_world(assets: &Path, out: &Path) -> Result<()> {
+    let place = |t: Vec3, rot: Mat4, s: f32| {
+        Mat4::from_translation(t) * rot * Mat4::from_scale(Vec3::splat(s))
+    };
+    let items = vec![
+        Item::load(
+            &assets.join("station/station.obj"),
+            place(
+                Vec3::new(10.0, 0.0, 0.0),
+                Mat4::from_rotation_x(-0.45) * Mat4::from_rotation_z(0.25),
+                1.0,
+            ),
+        )?,
+        Item::load(
+            &assets.join("asteroids/asteroid_a.obj"),
+            place(
+                Vec3::new(-95.0, 25.0, -10.0),
+                Mat4::from_rotation_y(0.7),
+                1.0,
+            ),
+        )?,
+        Item::load(
+            &assets.join("asteroids/asteroid_b.obj"),
+            place(
+                Vec3::new(-55.0, -25.0, -75.0),
+                Mat4::from_rotation_z(0.5),
+                1.0,
+            ),
+        )?,
+        Item::load(
+            &assets.join("asteroids/asteroid_c.obj"),
+            place(Vec3::new(95.0, 35.0, 40.0), Mat4::from_rotation_x(1.1), 1.0),
+        )?,
+        Item::load(
+            &assets.join("planet/terrain.obj"),
+            place(Vec3::new(0.0, -260.0, 500.0), Mat4::IDENTITY, 1.0),
+        )?,
+    ];
+    let eye = Vec3::new(-30.0, 30.0, -175.0);
+    let camera = Camera {
+        view_from_world: glam::camera::lh::view::look_at_mat4(
+            eye,
+            Vec3::new(0.0, -20.0, 0.0),
+            Vec3::Y,
+        ),
+        fov_y_radians: 60f32.to_radians(),
+        near: 1.0,
+    };
+    let image = preview::render(
+        &items,
+        camera,
+        light(),
+        PREVIEW_WIDTH,
+        PREVIEW_HEIGHT,
+        SUPERSAMPLE,
+    );
+    save_preview(&image, out)
+}
