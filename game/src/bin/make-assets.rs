@@ -176,10 +176,10 @@ fn preview_world(assets: &Path, out: &Path) -> Result<()> {
         )?,
         Item::load(
             &assets.join("planet/terrain.obj"),
-            place(Vec3::new(0.0, -260.0, 500.0), Mat4::IDENTITY, 1.0),
+            place(Vec3::new(0.0, -330.0, 650.0), Mat4::IDENTITY, 1.0),
         )?,
     ];
-    let eye = Vec3::new(-30.0, 30.0, -175.0);
+    let eye = Vec3::new(-25.0, 22.0, -150.0);
     let camera = Camera {
         view_from_world: glam::camera::lh::view::look_at_mat4(
             eye,

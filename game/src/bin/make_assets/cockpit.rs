@@ -1094,7 +1094,10 @@ mod tests {
             .iter()
             .map(|v| v.pos.distance(EYE_IN_FILE))
             .fold(f32::MAX, f32::min);
-        assert!(nearest > 3.0, "geometry {nearest} units from the eye; the near plane is 1 unit");
+        assert!(
+            nearest > 3.0,
+            "geometry {nearest} units from the eye; the near plane is 1 unit"
+        );
     }
 
     #[test]

@@ -596,26 +596,26 @@ pub fn terrain() -> AssetSet {
             let dust = rgb(156, 104, 70);
             let rock = rgb(150, 146, 140);
             let ice = rgb(228, 234, 240);
-            let mut c = if h < 0.3 {
-                mix(lowland, dust, (h - 0.15) / 0.15)
-            } else if h < 0.6 {
-                mix(dust, rock, (h - 0.3) / 0.3)
+            let mut c = if h < 0.34 {
+                mix(lowland, dust, (h - 0.2) / 0.14)
+            } else if h < 0.58 {
+                mix(dust, rock, (h - 0.34) / 0.24)
             } else {
-                mix(rock, ice, (h - 0.72) / 0.1)
+                mix(rock, ice, (h - 0.62) / 0.08)
             };
             c = shade(mix(c, rgb(90, 84, 80), slope * 2.5), 0.92 + 0.16 * detail);
-            let spec = if h > 0.72 {
-                160.0 * ((h - 0.72) / 0.1).min(1.0)
+            let spec = if h > 0.62 {
+                12.0 + 150.0 * ((h - 0.62) / 0.08).min(1.0)
             } else {
                 12.0
             };
             let sv = spec as u8;
             s.image.put_pixel(px, py, image::Rgba(rgb(sv, sv, sv)));
             // Glowing lava channels in the lowest valleys.
-            if h < 0.24 {
+            if h < 0.3 {
                 let crack = noise::fbm2(Vec2::new(x, z) / 90.0, 3, 906).abs();
                 if crack < 0.06 {
-                    let k = (1.0 - crack / 0.06) * ((0.24 - h) / 0.06).min(1.0);
+                    let k = (1.0 - crack / 0.06) * ((0.3 - h) / 0.06).min(1.0);
                     let lava = mix(rgb(255, 60, 10), rgb(255, 200, 60), k);
                     g.image.put_pixel(px, py, image::Rgba(shade(lava, k)));
                     c = mix(c, lava, k * 0.6);
