@@ -1,6 +1,18 @@
-//! A compact ECS game engine.
+#![doc = include_str!("../../README.md")]
 pub mod app;
 pub mod assets;
 pub mod camera;
 pub mod input;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod transform;
+#[cfg(feature = "window")]
+pub mod window;
+
+/// The types most games use.
+pub mod prelude {
+    pub use crate::app::{App, Plugin, PostUpdate, PreUpdate, Render, Startup, Time, Update};
+    pub use crate::camera::{Camera, CameraPlugin, CameraView};
+    pub use crate::input::{ButtonInput, InputPlugin, KeyCode, MouseButton};
+    pub use crate::transform::{GlobalTransform, Transform, TransformPlugin};
+}

@@ -1,0 +1,1 @@
+//! The winit window layer: the only module that touches winit.
