@@ -112,12 +112,15 @@ pub fn propagate_transforms(
     // A parent whose `Children` changed gained a child (spawned or reparented to it), so
     // each of its children is recomputed. Those that only lost a child need nothing, but
     // recomputing is harmless.
+    let mut structure_changed = false;
     for children in &new_children {
+        structure_changed = true;
         for &child in children {
             state.seed(child);
         }
     }
     for entity in orphaned.read() {
+        structure_changed = true;
         if nodes.contains(entity) {
             state.seed(entity);
         }
@@ -141,13 +144,11 @@ pub fn propagate_transforms(
                 tops.push((seed, parent_world));
             }
             Resolution::Covered => {}
-            Resolution::Cycle => {
-                found_cycle = true;
-                state.report_cycle(seed);
-            }
+            Resolution::Cycle => found_cycle = true,
         }
     }
-    if !found_cycle {
+    if !found_cycle && structure_changed {
+        // The hierarchy changed and no cycle was met: whatever was reported may be broken.
         state.reported_cycles.clear();
     }
     seeds.clear();
@@ -442,6 +443,8 @@ impl PropagationState {
         self.path.push(seed);
         *self.mark_mut(seed) |= ON_PATH;
         let mut current = seed;
+        // Met the loop itself, rather than an entity already known to hang off one.
+        let mut found_loop = false;
         let resolution = loop {
             let Ok(child_of) = parents.get(current) else {
                 break Resolution::Clear;
@@ -452,6 +455,7 @@ impl PropagationState {
             }
             let flags = self.flags(parent);
             if flags & ON_PATH != 0 {
+                found_loop = true;
                 break Resolution::Cycle;
             }
             if flags & SEED != 0 {
@@ -469,16 +473,26 @@ impl PropagationState {
             let flags = self.mark_mut(entity);
             *flags = (*flags & !ON_PATH) | resolution.flag();
         }
+        if found_loop {
+            self.report_cycle(&path);
+        }
         path.clear();
         self.path = path;
         resolution
     }
 
-    fn report_cycle(&mut self, seed: Entity) {
-        if self.reported_cycles.insert(seed) {
+    /// Logs a cycle once: not again while any entity of it has been reported and the
+    /// hierarchy has not changed without meeting a cycle.
+    fn report_cycle(&mut self, path: &[Entity]) {
+        let new = !path.iter().any(|e| self.reported_cycles.contains(e));
+        self.reported_cycles.extend(path.iter().copied());
+        if new {
+            let shown: Vec<String> = path.iter().take(8).map(ToString::to_string).collect();
+            let more = if path.len() > 8 { ", ..." } else { "" };
             log::error!(
-                "transform hierarchy: entity {seed} is in or below a ChildOf cycle; \
-                 its world matrix and those of the cycle are left unchanged until it is broken"
+                "transform hierarchy: ChildOf cycle through entities [{}{more}]; \
+                 these and everything below them keep their last world matrix until it is broken",
+                shown.join(", ")
             );
         }
     }
