@@ -1,0 +1,438 @@
+//! Materials from MTL files (through tobj): diffuse, specular and glow maps and factors, the
+//! specular exponent, and texture paths resolved safely inside the asset root.
+
+use std::collections::HashMap;
+use std::io::Cursor;
+use std::path::{Component, Path, PathBuf};
+
+use super::encoding::{DecodeError, decode_text};
+use super::report::{ImportReport, WarningKind};
+
+/// A Phong material as the seed's pixel shader uses it:
+/// `diffuse = diffuse_factor * diffuse_texture`, `specular = specular_factor * specular_texture`,
+/// `glow = glow_factor * glow_texture`, specular exponent `shininess`.
+///
+/// A `None` texture means "sample a 1x1 white texture": the factor alone decides. Where an MTL
+/// names a texture that is missing, the importer drops it and sets the factor so the result
+/// equals the documented fallback (white diffuse, black specular, black glow), with a warning.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Material {
+    /// The name from `newmtl` (`""` for the default material).
+    pub name: String,
+    /// `Kd`; default white.
+    pub diffuse_factor: [f32; 3],
+    /// `Ks`; default white when `map_Ks` is given, black otherwise.
+    pub specular_factor: [f32; 3],
+    /// `Ke`; default white when `map_Ke` is given, black otherwise.
+    pub glow_factor: [f32; 3],
+    /// `Ns`, the specular exponent; default 32.
+    pub shininess: f32,
+    /// `map_Kd`, sampled as sRGB.
+    pub diffuse_texture: Option<PathBuf>,
+    /// `map_Ks`, sampled as linear.
+    pub specular_texture: Option<PathBuf>,
+    /// `map_Ke`, sampled as sRGB.
+    pub glow_texture: Option<PathBuf>,
+}
+
+impl Default for Material {
+    /// The default material: white diffuse, no specular, no glow.
+    fn default() -> Self {
+        Material {
+            name: String::new(),
+            diffuse_factor: [1.0; 3],
+            specular_factor: [0.0; 3],
+            glow_factor: [0.0; 3],
+            shininess: 32.0,
+            diffuse_texture: None,
+            specular_texture: None,
+            glow_texture: None,
+        }
+    }
+}
+
+/// Removes MTL texture options (`-s 1 1 1`, `-clamp on`, `-bm 0.5`, ...) and returns the file
+/// name that follows them (which may contain spaces).
+pub(crate) fn strip_texture_options(raw: &str) -> String {
+    let tokens: Vec<&str> = raw.split_whitespace().collect();
+    let mut i = 0;
+    while let Some(tok) = tokens.get(i) {
+        let (min, max) = match *tok {
+            "-blendu" | "-blendv" | "-cc" | "-clamp" | "-imfchan" | "-type" | "-bm" | "-boost"
+            | "-texres" => (1, 1),
+            "-mm" => (2, 2),
+            "-o" | "-s" | "-t" => (1, 3),
+            _ => break,
+        };
+        i += 1;
+        let mut taken = 0;
+        while taken < max {
+            match tokens.get(i) {
+                Some(t) if taken < min || t.parse::<f32>().is_ok() => {
+                    i += 1;
+                    taken += 1;
+                }
+                _ => break,
+            }
+        }
+    }
+    tokens.get(i..).unwrap_or_default().join(" ")
+}
+
+/// Normalises `.` and `..` lexically (without touching the file system).
+fn normalize_lexically(path: &Path) -> PathBuf {
+    let mut out = PathBuf::new();
+    for c in path.components() {
+        match c {
+            Component::ParentDir => {
+                if !out.pop() {
+                    out.push("..");
+                }
+            }
+            Component::CurDir => {}
+            other => out.push(other.as_os_str()),
+        }
+    }
+    out
+}
+
+pub(crate) fn absolute(path: &Path) -> PathBuf {
+    normalize_lexically(&std::path::absolute(path).unwrap_or_else(|_| path.to_path_buf()))
+}
+
+/// Finds `path` even when the case of its file name is wrong (MTLs written on Windows).
+fn find_case_insensitive(path: &Path) -> Option<PathBuf> {
+    if path.is_file() {
+        return Some(path.to_path_buf());
+    }
+    let parent = path.parent()?;
+    let wanted = path.file_name()?.to_str()?.to_lowercase();
+    std::fs::read_dir(parent)
+        .ok()?
+        .flatten()
+        .map(|e| e.path())
+        .find(|p| {
+            p.is_file()
+                && p.file_name()
+                    .and_then(|n| n.to_str())
+                    .is_some_and(|n| n.to_lowercase() == wanted)
+        })
+}
+
+/// Resolves a texture (or `mtllib`) reference written in a file in `base_dir`: options are
+/// stripped, `\` is accepted as a separator, `..` is allowed but the result must stay inside
+/// `asset_root`, and a wrong-case file name is tolerated. When the path as written does not
+/// work, the bare file name next to the referencing file is tried. Returns the existing file, or
+/// why none was found.
+pub fn resolve_texture_path(
+    base_dir: &Path,
+    reference: &str,
+    asset_root: &Path,
+) -> Result<PathBuf, String> {
+    let name = strip_texture_options(reference).replace('\\', "/");
+    if name.is_empty() {
+        return Err("empty texture name".to_owned());
+    }
+    let root = absolute(asset_root);
+    let is_windows_absolute = name.as_bytes().get(1) == Some(&b':');
+    let mut reason = String::new();
+    if !is_windows_absolute {
+        let candidate = absolute(&base_dir.join(&name));
+        if !candidate.starts_with(&root) {
+            reason = format!("{name:?} is outside the asset root {}", root.display());
+        } else if let Some(found) = find_case_insensitive(&candidate) {
+            return Ok(found);
+        } else {
+            reason = format!("{} not found", candidate.display());
+        }
+    }
+    if let Some(file) = Path::new(&name).file_name() {
+        let beside = absolute(&base_dir.join(file));
+        if beside.starts_with(&root)
+            && let Some(found) = find_case_insensitive(&beside)
+        {
+            return Ok(found);
+        }
+    }
+    if reason.is_empty() {
+        reason = format!("{name:?} not found");
+    }
+    Err(reason)
+}
+
+/// Rewrites MTL text so tobj can neither panic nor reject the whole file on one bad line:
+/// colours with one value are widened, malformed or non-finite numbers dropped, nameless
+/// `newmtl` given a unique name. Returns the text and the line numbers dropped.
+fn sanitize_mtl(text: &str) -> (String, Vec<usize>) {
+    let mut out = String::with_capacity(text.len());
+    let mut dropped = Vec::new();
+    let mut unnamed = 0;
+    for (n, line) in text.lines().enumerate() {
+        let mut words = line.split_whitespace();
+        let key = words.next().unwrap_or("");
+        let rest: Vec<&str> = words.collect();
+        let floats: Option<Vec<f32>> = rest
+            .iter()
+            .map(|w| w.parse::<f32>().ok().filter(|f| f.is_finite()))
+            .collect();
+        let keep = match key {
+            "Ka" | "Kd" | "Ks" | "Ke" | "Tf" => match floats.as_deref() {
+                Some([x]) => {
+                    out.push_str(&format!("{key} {x} {x} {x}\n"));
+                    continue;
+                }
+                Some([x, y, z, ..]) => {
+                    out.push_str(&format!("{key} {x} {y} {z}\n"));
+                    continue;
+                }
+                _ => false,
+            },
+            "Ns" | "Ni" | "d" => matches!(floats.as_deref(), Some([_, ..])),
+            "Tr" => true,
+            "illum" => rest.first().is_some_and(|w| w.parse::<u8>().is_ok()),
+            "newmtl" if rest.is_empty() => {
+                unnamed += 1;
+                out.push_str(&format!("newmtl <unnamed {unnamed}>\n"));
+                continue;
+            }
+            k if k.starts_with("map_") || k == "bump" || k == "disp" || k == "refl" => {
+                !rest.is_empty()
+            }
+            _ => true,
+        };
+        if keep {
+            out.push_str(line);
+        } else {
+            dropped.push(n + 1);
+            out.push('#');
+        }
+        out.push('\n');
+    }
+    (out, dropped)
+}
+
+fn parse_mtl_file(path: &Path, report: &mut ImportReport) -> Vec<tobj::Material> {
+    let bytes = match std::fs::read(path) {
+        Ok(b) => b,
+        Err(e) => {
+            report.warn(
+                WarningKind::MaterialMissing,
+                format!("{}: cannot read material library: {e}", path.display()),
+            );
+            return Vec::new();
+        }
+    };
+    let decoded = match decode_text(&bytes) {
+        Ok(d) => d,
+        Err(DecodeError::Utf16) => {
+            report.warn(
+                WarningKind::MaterialMissing,
+                format!(
+                    "{}: UTF-16 is not supported; materials ignored",
+                    path.display()
+                ),
+            );
+            return Vec::new();
+        }
+    };
+    for r in &decoded.repairs {
+        report.warn(
+            WarningKind::EncodingRepaired,
+            format!("{}: {r}", path.display()),
+        );
+    }
+    let (text, dropped) = sanitize_mtl(&decoded.text);
+    if let Some(first) = dropped.first() {
+        report.warn(
+            WarningKind::Ignored,
+            format!(
+                "{}:{first}: {} malformed material line(s) ignored",
+                path.display(),
+                dropped.len()
+            ),
+        );
+    }
+    let parsed = std::panic::catch_unwind(|| tobj::load_mtl_buf(&mut Cursor::new(text.as_bytes())));
+    match parsed {
+        Ok(Ok((mats, _))) => mats,
+        Ok(Err(e)) => {
+            report.warn(
+                WarningKind::MaterialMissing,
+                format!("{}: material library rejected: {e}", path.display()),
+            );
+            Vec::new()
+        }
+        Err(_) => {
+            report.warn(
+                WarningKind::MaterialMissing,
+                format!(
+                    "{}: material parser failed (contained panic)",
+                    path.display()
+                ),
+            );
+            Vec::new()
+        }
+    }
+}
+
+fn finite3(v: Option<[f32; 3]>) -> Option<[f32; 3]> {
+    v.filter(|a| a.iter().all(|c| c.is_finite()))
+}
+
+fn convert(
+    m: &tobj::Material,
+    mtl_dir: &Path,
+    root: &Path,
+    mtl_path: &Path,
+    report: &mut ImportReport,
+) -> Material {
+    let mut texture = |raw: Option<&String>, what: &str| -> (Option<PathBuf>, bool) {
+        let Some(raw) = raw else {
+            return (None, false);
+        };
+        match resolve_texture_path(mtl_dir, raw, root) {
+            Ok(p) => (Some(p), true),
+            Err(reason) => {
+                report.warn(
+                    WarningKind::TextureMissing,
+                    format!(
+                        "{}: material {:?}: {what} texture {raw:?}: {reason}; using the fallback",
+                        mtl_path.display(),
+                        m.name
+                    ),
+                );
+                (None, false)
+            }
+        }
+    };
+    let (diffuse_texture, _) = texture(m.diffuse_texture.as_ref(), "diffuse");
+    let (specular_texture, spec_ok) = texture(m.specular_texture.as_ref(), "specular");
+    let (glow_texture, glow_ok) = texture(m.unknown_param.get("map_Ke"), "glow");
+    let spec_named = m.specular_texture.is_some();
+    let glow_named = m.unknown_param.contains_key("map_Ke");
+    let pick = |factor: Option<[f32; 3]>, named: bool, ok: bool| -> [f32; 3] {
+        if named && !ok {
+            [0.0; 3] // black fallback
+        } else {
+            factor.unwrap_or(if named { [1.0; 3] } else { [0.0; 3] })
+        }
+    };
+    Material {
+        name: m.name.clone(),
+        diffuse_factor: finite3(m.diffuse).unwrap_or([1.0; 3]),
+        specular_factor: pick(finite3(m.specular), spec_named, spec_ok),
+        glow_factor: pick(finite3(m.emissive), glow_named, glow_ok),
+        shininess: m
+            .shininess
+            .filter(|s| s.is_finite() && *s >= 0.0)
+            .unwrap_or(32.0),
+        diffuse_texture,
+        specular_texture,
+        glow_texture,
+    }
+}
+
+/// Loads the material libraries named by an OBJ (as written in its `mtllib` lines) and returns
+/// one [`Material`] per slot name in `slot_names` (`""` is the default material). Missing
+/// libraries, materials and textures become warnings; this never fails.
+pub(crate) fn load_materials(
+    obj_path: &Path,
+    libraries: &[String],
+    slot_names: &[String],
+    asset_root: &Path,
+    report: &mut ImportReport,
+) -> Vec<Material> {
+    let obj_dir = obj_path.parent().unwrap_or(Path::new(""));
+    let mut by_name: HashMap<String, Material> = HashMap::new();
+    for lib in libraries {
+        let path = match resolve_texture_path(obj_dir, lib, asset_root) {
+            Ok(p) => p,
+            Err(reason) => {
+                report.warn(
+                    WarningKind::MaterialMissing,
+                    format!(
+                        "{}: material library {lib:?}: {reason}; default materials used",
+                        obj_path.display()
+                    ),
+                );
+                continue;
+            }
+        };
+        let mtl_dir = path.parent().unwrap_or(Path::new("")).to_path_buf();
+        for m in parse_mtl_file(&path, report) {
+            let converted = convert(&m, &mtl_dir, asset_root, &path, report);
+            by_name.insert(m.name.clone(), converted);
+        }
+    }
+    slot_names
+        .iter()
+        .map(|name| {
+            if name.is_empty() {
+                return Material::default();
+            }
+            by_name.get(name).cloned().unwrap_or_else(|| {
+                report.warn(
+                    WarningKind::MaterialMissing,
+                    format!(
+                        "{}: material {name:?} is not defined; using the default material",
+                        obj_path.display()
+                    ),
+                );
+                Material {
+                    name: name.clone(),
+                    ..Material::default()
+                }
+            })
+        })
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+
+    #[test]
+    fn texture_options_are_stripped() {
+        assert_eq!(strip_texture_options("-s 1 1 1 tex.png"), "tex.png");
+        assert_eq!(
+            strip_texture_options("-o 0.5 -clamp on my tex.png"),
+            "my tex.png"
+        );
+        assert_eq!(strip_texture_options("-bm 0.3 bump.png"), "bump.png");
+        assert_eq!(strip_texture_options("plain.png"), "plain.png");
+    }
+
+    #[test]
+    fn texture_paths_resolve_with_backslash_dotdot_and_wrong_case() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path();
+        std::fs::create_dir_all(root.join("models")).unwrap();
+        std::fs::create_dir_all(root.join("tex")).unwrap();
+        std::fs::write(root.join("tex/Wood.png"), b"x").unwrap();
+        let base = root.join("models");
+        let found = resolve_texture_path(&base, "..\\tex\\wood.PNG", root).unwrap();
+        assert_eq!(found, root.join("tex/Wood.png"));
+    }
+
+    #[test]
+    fn texture_path_may_not_escape_the_asset_root() {
+        let dir = tempfile::tempdir().unwrap();
+        let root = dir.path().join("assets");
+        std::fs::create_dir_all(&root).unwrap();
+        std::fs::write(dir.path().join("secret.png"), b"x").unwrap();
+        let err = resolve_texture_path(&root, "../secret.png", &root).unwrap_err();
+        assert!(err.contains("outside the asset root"), "{err}");
+    }
+
+    #[test]
+    fn malformed_mtl_lines_are_dropped_not_fatal() {
+        let (text, dropped) = sanitize_mtl("newmtl a\nKd 0.5\nKs 1 2\nNs x\nnewmtl\n");
+        assert!(text.contains("Kd 0.5 0.5 0.5"), "{text}");
+        assert_eq!(dropped, vec![3, 4]);
+        let mats = tobj::load_mtl_buf(&mut Cursor::new(text.as_bytes()))
+            .unwrap()
+            .0;
+        assert_eq!(mats.len(), 2, "both materials survive");
+    }
+}
