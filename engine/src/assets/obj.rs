@@ -138,8 +138,27 @@ fn parse_err(path: &Path, line: usize, message: impl Into<String>) -> ObjError {
     }
 }
 
+/// Parses a number, also the MSVC spellings of non-finite values (`1.#INF`, `-1.#IND`).
+fn parse_f32(word: &str) -> Option<f32> {
+    word.parse::<f32>().ok().or_else(|| {
+        let upper = word.to_ascii_uppercase();
+        let neg = upper.starts_with('-');
+        if upper.contains("#INF") {
+            Some(if neg {
+                f32::NEG_INFINITY
+            } else {
+                f32::INFINITY
+            })
+        } else if upper.contains("#IND") || upper.contains("#QNAN") || upper.contains("#SNAN") {
+            Some(f32::NAN)
+        } else {
+            None
+        }
+    })
+}
+
 fn parse_floats(words: &[&str]) -> Option<Vec<f32>> {
-    words.iter().map(|w| w.parse::<f32>().ok()).collect()
+    words.iter().map(|w| parse_f32(w)).collect()
 }
 
 /// Resolves one face index (1-based, negative = relative) to an absolute 1-based index.
@@ -225,8 +244,19 @@ fn prescan(path: &Path, text: &str, report: &mut ImportReport) -> Result<Prescan
             _ => {}
         }
     }
-    let mixed_vt = with_vt > 0 && without_vt > 0;
-    let mixed_vn = with_vn > 0 && without_vn > 0;
+    // A file without any `vt` (or `vn`) whose faces still refer to them: the references are
+    // ignored (as tobj does), with a warning.
+    let mixed_vt = nvt > 0 && with_vt > 0 && without_vt > 0;
+    let mixed_vn = nvn > 0 && with_vn > 0 && without_vn > 0;
+    if (nvt == 0 && with_vt > 0) || (nvn == 0 && with_vn > 0) {
+        report.warn(
+            WarningKind::Ignored,
+            format!(
+                "{}: faces refer to texture coordinates or normals the file does not define; those references are ignored",
+                path.display()
+            ),
+        );
+    }
     if mixed_vt || mixed_vn {
         let what = match (mixed_vt, mixed_vn) {
             (true, true) => "texture coordinates and normals",
@@ -277,6 +307,8 @@ fn prescan(path: &Path, text: &str, report: &mut ImportReport) -> Result<Prescan
                         return Err(parse_err(path, ln, "vertex weight w is zero"));
                     }
                     data.push_str(&format!("v {} {} {}\n", f[0] / wgt, f[1] / wgt, f[2] / wgt));
+                } else if w[..3].iter().any(|t| t.parse::<f32>().is_err()) {
+                    data.push_str(&format!("v {} {} {}\n", f[0], f[1], f[2]));
                 } else {
                     data.push_str("v ");
                     data.push_str(w[0]);
@@ -342,12 +374,12 @@ fn prescan(path: &Path, text: &str, report: &mut ImportReport) -> Result<Prescan
                     let a = resolve_index(path, ln, "vertex", pv, cv, nv)?;
                     idx_buf.push(' ');
                     idx_buf.push_str(&a.to_string());
-                    let t = if pt.is_empty() {
+                    let t = if pt.is_empty() || nvt == 0 {
                         mixed_vt.then_some(1)
                     } else {
                         Some(resolve_index(path, ln, "texcoord", pt, cvt, nvt)? + vt_shift)
                     };
-                    let nn = if pn.is_empty() {
+                    let nn = if pn.is_empty() || nvn == 0 {
                         mixed_vn.then_some(1)
                     } else {
                         Some(resolve_index(path, ln, "normal", pn, cvn, nvn)? + vn_shift)
