@@ -302,8 +302,11 @@ fn finish(
     vertices: Vec<Vertex>,
     indices: Vec<u32>,
 ) -> Result<T3dFile, T3dError> {
-    let floats: &[f32] = bytemuck::cast_slice(&vertices);
-    if !floats.iter().fold(true, |ok, f| ok & f.is_finite()) {
+    // A float is non-finite exactly when its bits without the sign are >= those of +inf. One max
+    // reduction over the bits vectorises well; the slow search runs only on failure.
+    let bits: &[u32] = bytemuck::cast_slice(&vertices);
+    let max_bits = bits.iter().fold(0u32, |m, &b| m.max(b & 0x7fff_ffff));
+    if max_bits >= 0x7f80_0000 {
         let i = vertices.iter().position(|v| !v.is_finite()).unwrap_or(0);
         return Err(invalid(
             path,
@@ -372,10 +375,11 @@ pub fn read_t3d(path: &Path) -> Result<T3dFile, T3dError> {
     prefix.resize(l.tables_end as usize, 0);
     file.read_exact(&mut prefix[HEADER_SIZE..]).map_err(io)?;
     let t = parse_tables(path, &h, &prefix)?;
-    let mut vertices = vec![Vertex::default(); h.vertex_count as usize];
+    // Zeroed allocations come straight from the OS (no extra pass over the memory).
+    let mut vertices: Vec<Vertex> = bytemuck::zeroed_vec(h.vertex_count as usize);
     file.read_exact(bytemuck::cast_slice_mut(&mut vertices))
         .map_err(io)?;
-    let mut indices = vec![0u32; h.index_count as usize];
+    let mut indices: Vec<u32> = bytemuck::zeroed_vec(h.index_count as usize);
     file.read_exact(bytemuck::cast_slice_mut(&mut indices))
         .map_err(io)?;
     finish(path, h, t, vertices, indices)
