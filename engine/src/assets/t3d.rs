@@ -295,17 +295,24 @@ fn parse_tables(path: &Path, h: &Header, b: &[u8]) -> Result<Tables, T3dError> {
     })
 }
 
+/// The largest float bits (sign cleared) of a vertex slice: `>= 0x7f80_0000` means a non-finite
+/// component. One max reduction vectorises well; the slow search runs only on failure.
+fn max_float_bits(vertices: &[Vertex]) -> u32 {
+    let bits: &[u32] = bytemuck::cast_slice(vertices);
+    bits.iter().fold(0u32, |m, &b| m.max(b & 0x7fff_ffff))
+}
+
+fn max_index(indices: &[u32]) -> u32 {
+    indices.iter().copied().fold(0u32, u32::max)
+}
+
 fn finish(
     path: &Path,
     h: Header,
     t: Tables,
-    vertices: Vec<Vertex>,
-    indices: Vec<u32>,
+    (vertices, max_bits): (Vec<Vertex>, u32),
+    (indices, max): (Vec<u32>, u32),
 ) -> Result<T3dFile, T3dError> {
-    // A float is non-finite exactly when its bits without the sign are >= those of +inf. One max
-    // reduction over the bits vectorises well; the slow search runs only on failure.
-    let bits: &[u32] = bytemuck::cast_slice(&vertices);
-    let max_bits = bits.iter().fold(0u32, |m, &b| m.max(b & 0x7fff_ffff));
     if max_bits >= 0x7f80_0000 {
         let i = vertices.iter().position(|v| !v.is_finite()).unwrap_or(0);
         return Err(invalid(
@@ -313,7 +320,6 @@ fn finish(
             format!("vertex {i} has a non-finite component"),
         ));
     }
-    let max = indices.iter().copied().fold(0u32, u32::max);
     if max >= h.vertex_count {
         return Err(invalid(
             path,
@@ -339,6 +345,28 @@ fn finish(
     })
 }
 
+/// Reads `n` values of `T` through a small, cache-resident buffer, folding `check` over each
+/// chunk while it is hot. The result is allocated once with its final (already checked) size
+/// and written once; nothing is zeroed first.
+fn read_pod_chunked<T: bytemuck::Pod>(
+    file: &mut File,
+    n: usize,
+    mut check: impl FnMut(&[T]),
+) -> std::io::Result<Vec<T>> {
+    const CHUNK_BYTES: usize = 128 * 1024;
+    let chunk_len = (CHUNK_BYTES / size_of::<T>()).max(1);
+    let mut chunk: Vec<T> = bytemuck::zeroed_vec(chunk_len.min(n));
+    let mut out: Vec<T> = Vec::with_capacity(n);
+    while out.len() < n {
+        let k = (n - out.len()).min(chunk_len);
+        let part = chunk.get_mut(..k).unwrap_or_default();
+        file.read_exact(bytemuck::cast_slice_mut(part))?;
+        check(part);
+        out.extend_from_slice(part);
+    }
+    Ok(out)
+}
+
 /// Reads a `.t3d` from memory; `path` names it in errors.
 pub fn read_t3d_bytes(path: &Path, bytes: &[u8]) -> Result<T3dFile, T3dError> {
     let (h, l) = parse_header(path, bytes, bytes.len() as u64)?;
@@ -355,7 +383,8 @@ pub fn read_t3d_bytes(path: &Path, bytes: &[u8]) -> Result<T3dFile, T3dError> {
         .ok_or_else(|| invalid(path, "index data out of range"))?;
     let vertices: Vec<Vertex> = bytemuck::pod_collect_to_vec(vbytes);
     let indices: Vec<u32> = bytemuck::pod_collect_to_vec(ibytes);
-    finish(path, h, t, vertices, indices)
+    let (vmax, imax) = (max_float_bits(&vertices), max_index(&indices));
+    finish(path, h, t, (vertices, vmax), (indices, imax))
 }
 
 /// Reads a `.t3d` file. The vertex and index data are read straight into their final buffers,
@@ -375,14 +404,17 @@ pub fn read_t3d(path: &Path) -> Result<T3dFile, T3dError> {
     prefix.resize(l.tables_end as usize, 0);
     file.read_exact(&mut prefix[HEADER_SIZE..]).map_err(io)?;
     let t = parse_tables(path, &h, &prefix)?;
-    // Zeroed allocations come straight from the OS (no extra pass over the memory).
-    let mut vertices: Vec<Vertex> = bytemuck::zeroed_vec(h.vertex_count as usize);
-    file.read_exact(bytemuck::cast_slice_mut(&mut vertices))
-        .map_err(io)?;
-    let mut indices: Vec<u32> = bytemuck::zeroed_vec(h.index_count as usize);
-    file.read_exact(bytemuck::cast_slice_mut(&mut indices))
-        .map_err(io)?;
-    finish(path, h, t, vertices, indices)
+    let mut vmax = 0u32;
+    let vertices = read_pod_chunked(&mut file, h.vertex_count as usize, |c: &[Vertex]| {
+        vmax = vmax.max(max_float_bits(c));
+    })
+    .map_err(io)?;
+    let mut imax = 0u32;
+    let indices = read_pod_chunked(&mut file, h.index_count as usize, |c: &[u32]| {
+        imax = imax.max(max_index(c));
+    })
+    .map_err(io)?;
+    finish(path, h, t, (vertices, vmax), (indices, imax))
 }
 
 fn push_u32(out: &mut Vec<u8>, v: u32) {
