@@ -7,7 +7,9 @@ use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
     let options = engine::assets::ImportOptions::default();
-    if let Ok(model) = engine::assets::import_obj_bytes(Path::new("/nonexistent/fuzz.obj"), data, &options) {
+    if let Ok(model) =
+        engine::assets::import_obj_bytes(Path::new("/nonexistent/fuzz.obj"), data, &options)
+    {
         assert!(model.mesh.validate().is_ok(), "accepted an invalid mesh");
     }
 });
