@@ -7,7 +7,6 @@ use std::path::{Path, PathBuf};
 
 use super::error::ObjError;
 use super::hash::source_hash;
-use super::material::load_materials;
 use super::obj::{Geometry, IMPORTER_VERSION, ImportOptions, Model, import_geometry};
 use super::report::ImportReport;
 use super::t3d::{T3dFile, read_t3d, write_t3d};
@@ -70,22 +69,5 @@ pub fn load_obj_cached(obj_path: &Path, options: &ImportOptions) -> Result<Model
             g
         }
     };
-    let Geometry {
-        mesh,
-        material_libraries,
-        mut report,
-    } = geometry;
-    let materials = load_materials(
-        obj_path,
-        &material_libraries,
-        &mesh.material_names,
-        &options.root_for(obj_path),
-        &mut report,
-    );
-    Ok(Model {
-        mesh,
-        materials,
-        material_libraries,
-        report,
-    })
+    Ok(geometry.with_materials(obj_path, options))
 }

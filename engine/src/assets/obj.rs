@@ -103,24 +103,31 @@ pub fn import_obj_bytes(
     bytes: &[u8],
     options: &ImportOptions,
 ) -> Result<Model, ObjError> {
-    let Geometry {
-        mesh,
-        material_libraries,
-        mut report,
-    } = import_geometry(path, bytes, options)?;
-    let materials = load_materials(
-        path,
-        &material_libraries,
-        &mesh.material_names,
-        &options.root_for(path),
-        &mut report,
-    );
-    Ok(Model {
-        mesh,
-        materials,
-        material_libraries,
-        report,
-    })
+    Ok(import_geometry(path, bytes, options)?.with_materials(path, options))
+}
+
+impl Geometry {
+    /// Loads the MTL files this geometry names (relative to the OBJ at `obj_path`).
+    pub(crate) fn with_materials(self, obj_path: &Path, options: &ImportOptions) -> Model {
+        let Geometry {
+            mesh,
+            material_libraries,
+            mut report,
+        } = self;
+        let materials = load_materials(
+            obj_path,
+            &material_libraries,
+            &mesh.material_names,
+            &options.root_for(obj_path),
+            &mut report,
+        );
+        Model {
+            mesh,
+            materials,
+            material_libraries,
+            report,
+        }
+    }
 }
 
 /// The pre-scanned file, ready for tobj.
