@@ -3,7 +3,6 @@ pub mod app;
 pub mod assets;
 pub mod camera;
 pub mod input;
-#[cfg(feature = "render")]
 pub mod render;
 pub mod transform;
 #[cfg(feature = "window")]

@@ -1,1 +1,95 @@
-//! The wgpu renderer.
+//! The renderer: world-space Phong (the seed's shader) on wgpu, batched into one instanced draw
+//! per (mesh, material), with a directional light, a cockpit layer, debug views, shader hot
+//! reload and headless capture.
+//!
+//! Frame flow: `Render` schedule → [`extract_render_batches`] fills [`RenderBatches`]; then the
+//! caller (window layer, capture, tests) calls [`Renderer::render`] with a target view and a
+//! command encoder — prepare (uploads, grow-only instance buffer) and encode (world pass,
+//! cockpit pass) — and submits. Components, resources and batching build without the `render`
+//! feature; everything that touches wgpu needs it.
+mod batch;
+mod components;
+mod resources;
+
+#[cfg(feature = "render")]
+mod capture;
+#[cfg(feature = "render")]
+mod context;
+#[cfg(feature = "render")]
+mod error;
+#[cfg(feature = "render")]
+mod gpu_mesh;
+#[cfg(feature = "render")]
+pub mod passes;
+#[cfg(feature = "render")]
+mod pipeline;
+#[cfg(feature = "render")]
+mod renderer;
+#[cfg(feature = "render")]
+mod surface;
+#[cfg(feature = "render")]
+mod texture;
+
+pub use batch::{
+    Batch, BatchKey, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
+    extract_render_batches,
+};
+pub use components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
+pub use resources::{
+    AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, ShaderError, ShaderStatus,
+    UnknownDebugView,
+};
+
+#[cfg(feature = "render")]
+pub use capture::{CAPTURE_FORMAT, capture_app_frame, capture_world};
+#[cfg(feature = "render")]
+pub use context::GpuContext;
+#[cfg(feature = "render")]
+pub use error::RenderError;
+#[cfg(feature = "render")]
+pub use gpu_mesh::{GpuMesh, vertex_layout};
+#[cfg(feature = "render")]
+pub use pipeline::{SHADERS, default_shader_dir, validate_wgsl};
+#[cfg(feature = "render")]
+pub use renderer::{
+    DEPTH_FORMAT, FrameUniform, MaterialUniform, RenderTarget, Renderer, RendererConfig,
+};
+#[cfg(feature = "render")]
+pub use surface::{Acquired, SurfaceFrame, acquire, render_to_surface, surface_config};
+#[cfg(feature = "render")]
+pub use texture::GpuTexture;
+
+use crate::app::{App, Plugin, Render};
+use crate::assets::{Assets, MeshData, TextureData};
+use bevy_ecs::schedule::{IntoScheduleConfigs, SystemSet};
+
+/// The renderer's systems, for ordering against.
+#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum RenderSystems {
+    /// [`extract_render_batches`], in `Render`. Game systems that hide or show entities for
+    /// this frame run before it.
+    Extract,
+}
+
+/// Adds the render resources (lights, clear colour, debug view, stats, shader status, mesh and
+/// texture assets) and the extraction system. The GPU side is the [`Renderer`] the caller owns.
+#[derive(Debug, Default, Clone, Copy)]
+pub struct RenderPlugin;
+
+impl Plugin for RenderPlugin {
+    fn build(&self, app: &mut App) {
+        app.init_resource::<DirectionalLight>()
+            .init_resource::<AmbientLight>()
+            .init_resource::<ClearColor>()
+            .init_resource::<DebugView>()
+            .init_resource::<FrameStats>()
+            .init_resource::<ShaderStatus>()
+            .init_resource::<RenderBatches>()
+            .init_resource::<Assets<MeshData>>()
+            .init_resource::<Assets<TextureData>>()
+            .add_systems(
+                Render,
+                extract_render_batches.in_set(RenderSystems::Extract),
+            );
+    }
+}

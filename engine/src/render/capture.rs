@@ -1,0 +1,125 @@
+//! Headless capture: render a frame into an offscreen texture and read it back as RGBA8.
+use super::error::RenderError;
+use super::renderer::{RenderTarget, Renderer};
+use crate::app::App;
+use crate::camera::ViewportSize;
+use bevy_ecs::world::World;
+
+/// The format of captured frames: sRGB-encoded RGBA8, as a PNG stores it.
+pub const CAPTURE_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8UnormSrgb;
+
+/// Sets [`ViewportSize`] to `width × height`, runs one frame of `app` (so cameras take the
+/// aspect and the `Render` schedule extracts) and captures it.
+pub fn capture_app_frame(
+    renderer: &mut Renderer,
+    app: &mut App,
+    width: u32,
+    height: u32,
+) -> Result<image::RgbaImage, RenderError> {
+    let size = ViewportSize { width, height };
+    if app.world().get_resource::<ViewportSize>() != Some(&size) {
+        app.insert_resource(size);
+    }
+    app.update();
+    capture_world(renderer, app.world_mut(), width, height)
+}
+
+/// Renders what the last `Render` schedule extracted from `world` into a `width × height`
+/// offscreen texture and reads it back (rows unpadded, top row first).
+pub fn capture_world(
+    renderer: &mut Renderer,
+    world: &mut World,
+    width: u32,
+    height: u32,
+) -> Result<image::RgbaImage, RenderError> {
+    let ctx = renderer.context().clone();
+    let max = ctx.max_texture_dimension();
+    if width == 0 || height == 0 || width > max || height > max {
+        return Err(RenderError::BadTargetSize { width, height, max });
+    }
+    let device = &ctx.device;
+    let size = wgpu::Extent3d {
+        width,
+        height,
+        depth_or_array_layers: 1,
+    };
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("capture target"),
+        size,
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: CAPTURE_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        label: Some("capture target view"),
+        ..Default::default()
+    });
+    let unpadded = width * 4;
+    let padded =
+        unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("capture readback"),
+        size: u64::from(padded) * u64::from(height),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("capture encoder"),
+    });
+    renderer.render(
+        world,
+        &RenderTarget {
+            view: &view,
+            format: CAPTURE_FORMAT,
+            width,
+            height,
+        },
+        &mut encoder,
+    )?;
+    encoder.copy_texture_to_buffer(
+        wgpu::TexelCopyTextureInfo {
+            texture: &texture,
+            mip_level: 0,
+            origin: wgpu::Origin3d::ZERO,
+            aspect: wgpu::TextureAspect::All,
+        },
+        wgpu::TexelCopyBufferInfo {
+            buffer: &buffer,
+            layout: wgpu::TexelCopyBufferLayout {
+                offset: 0,
+                bytes_per_row: Some(padded),
+                rows_per_image: Some(height),
+            },
+        },
+        size,
+    );
+    ctx.queue.submit([encoder.finish()]);
+    let slice = buffer.slice(..);
+    let (tx, rx) = std::sync::mpsc::channel();
+    slice.map_async(wgpu::MapMode::Read, move |r| {
+        let _ = tx.send(r);
+    });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    rx.recv()
+        .map_err(|e| RenderError::Readback(e.to_string()))?
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    if ctx.is_lost() {
+        return Err(RenderError::DeviceLost);
+    }
+    let mapped = slice
+        .get_mapped_range()
+        .map_err(|e| RenderError::Readback(e.to_string()))?;
+    let mut pixels = Vec::with_capacity((unpadded * height) as usize);
+    for row in mapped.chunks(padded as usize).take(height as usize) {
+        pixels.extend_from_slice(&row[..unpadded as usize]);
+    }
+    drop(mapped);
+    buffer.unmap();
+    image::RgbaImage::from_raw(width, height, pixels)
+        .ok_or_else(|| RenderError::Readback("short readback".to_owned()))
+}

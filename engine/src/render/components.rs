@@ -1,0 +1,127 @@
+//! Components the game puts on drawable entities.
+use crate::assets::{Handle, MeshData, TextureData};
+use bevy_ecs::component::Component;
+
+/// The geometry an entity draws: a mesh in [`Assets<MeshData>`](crate::assets::Assets), and
+/// optionally one of its submeshes (one entity per submesh when a mesh has several materials).
+///
+/// Written by game code; read by [`extract_render_batches`](super::extract_render_batches).
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Hash)]
+#[require(Material, Visibility, crate::transform::Transform)]
+pub struct Mesh {
+    /// The mesh data.
+    pub mesh: Handle<MeshData>,
+    /// The submesh to draw (an index into [`MeshData::submeshes`]); `None` draws every index.
+    pub submesh: Option<u32>,
+}
+
+impl Mesh {
+    /// Draws the whole mesh.
+    pub fn new(mesh: Handle<MeshData>) -> Self {
+        Self {
+            mesh,
+            submesh: None,
+        }
+    }
+
+    /// Draws one submesh.
+    pub fn with_submesh(mesh: Handle<MeshData>, submesh: u32) -> Self {
+        Self {
+            mesh,
+            submesh: Some(submesh),
+        }
+    }
+}
+
+/// The seed's Phong material: three textures and the weights of the four terms,
+/// `c_d·mat_d·sat(n·l)·light + c_s·mat_s·sat(r·v)^s·light + c_a·mat_d·ambient + c_g·mat_glow`.
+///
+/// A missing texture samples the assets' fallback: white diffuse, black specular, black glow.
+/// Entities with equal materials (same textures, same constants) share one GPU bind group and
+/// are drawn in one instanced call per mesh.
+#[derive(Component, Debug, Clone, Copy, PartialEq)]
+pub struct Material {
+    /// Diffuse colour (`mat_d`), sRGB.
+    pub diffuse: Option<Handle<TextureData>>,
+    /// Specular colour (`mat_s`), linear.
+    pub specular: Option<Handle<TextureData>>,
+    /// Self-emission (`mat_glow`), sRGB.
+    pub glow: Option<Handle<TextureData>>,
+    /// Weight of the diffuse term.
+    pub c_d: f32,
+    /// Weight of the specular term.
+    pub c_s: f32,
+    /// Weight of the ambient term.
+    pub c_a: f32,
+    /// Weight of the glow term.
+    pub c_g: f32,
+    /// Specular exponent `s`.
+    pub shininess: f32,
+}
+
+impl Default for Material {
+    /// The seed's example weights: c_d 0.5, c_s 0.4, c_a 0.1, c_g 0.5, s = 20.
+    fn default() -> Self {
+        Self {
+            diffuse: None,
+            specular: None,
+            glow: None,
+            c_d: 0.5,
+            c_s: 0.4,
+            c_a: 0.1,
+            c_g: 0.5,
+            shininess: 20.0,
+        }
+    }
+}
+
+impl Material {
+    /// A material with the seed's weights and the given textures.
+    pub fn from_textures(
+        diffuse: Option<Handle<TextureData>>,
+        specular: Option<Handle<TextureData>>,
+        glow: Option<Handle<TextureData>>,
+    ) -> Self {
+        Self {
+            diffuse,
+            specular,
+            glow,
+            ..Self::default()
+        }
+    }
+
+    /// The identity used for batching and for caching the GPU bind group: texture indices and
+    /// the constants' bit patterns.
+    pub fn key(&self) -> MaterialKey {
+        let tex = |h: Option<Handle<TextureData>>| h.map_or(u32::MAX, |h| h.index());
+        MaterialKey([
+            tex(self.diffuse),
+            tex(self.specular),
+            tex(self.glow),
+            self.c_d.to_bits(),
+            self.c_s.to_bits(),
+            self.c_a.to_bits(),
+            self.c_g.to_bits(),
+            self.shininess.to_bits(),
+        ])
+    }
+}
+
+/// A [`Material`] reduced to hashable bits; see [`Material::key`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct MaterialKey(pub [u32; 8]);
+
+/// Whether an entity is drawn. Entities without it are visible.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Visibility {
+    /// Drawn.
+    #[default]
+    Visible,
+    /// Skipped by extraction.
+    Hidden,
+}
+
+/// Marks a view-model entity (the cockpit): drawn after the world with its own depth clear,
+/// so it never clips into world geometry.
+#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct CockpitLayer;

@@ -1,0 +1,70 @@
+//! Meshes on the GPU.
+use crate::assets::{MeshData, Vertex};
+use std::ops::Range;
+use wgpu::util::DeviceExt;
+
+/// The vertex buffer layout of [`Vertex`] (44 bytes: position, texcoord, normal, tangent).
+pub const VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 4] =
+    wgpu::vertex_attr_array![0 => Float32x3, 1 => Float32x2, 2 => Float32x3, 3 => Float32x3];
+
+/// [`VERTEX_ATTRIBUTES`] as a buffer layout.
+pub fn vertex_layout() -> wgpu::VertexBufferLayout<'static> {
+    wgpu::VertexBufferLayout {
+        array_stride: Vertex::STRIDE as wgpu::BufferAddress,
+        step_mode: wgpu::VertexStepMode::Vertex,
+        attributes: &VERTEX_ATTRIBUTES,
+    }
+}
+
+/// A [`MeshData`] uploaded: vertex and index buffers and the submeshes' index ranges.
+#[derive(Debug)]
+pub struct GpuMesh {
+    /// Vertices.
+    pub vertex_buffer: wgpu::Buffer,
+    /// `u32` indices.
+    pub index_buffer: wgpu::Buffer,
+    /// All indices.
+    pub indices: Range<u32>,
+    /// Each submesh's index range, clamped to the index count.
+    pub submeshes: Vec<Range<u32>>,
+}
+
+impl GpuMesh {
+    /// Uploads a mesh. `None` for a mesh without vertices or triangles: an empty buffer must
+    /// never be bound, so such a mesh is simply not drawn.
+    pub fn upload(device: &wgpu::Device, mesh: &MeshData, label: &str) -> Option<Self> {
+        if mesh.vertices.is_empty() || mesh.indices.len() < 3 {
+            return None;
+        }
+        let count = (mesh.indices.len() - mesh.indices.len() % 3) as u32;
+        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(&format!("{label} vertices")),
+            contents: mesh.vertex_bytes(),
+            usage: wgpu::BufferUsages::VERTEX,
+        });
+        let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+            label: Some(&format!("{label} indices")),
+            contents: mesh.index_bytes(),
+            usage: wgpu::BufferUsages::INDEX,
+        });
+        let submeshes = mesh
+            .submeshes
+            .iter()
+            .map(|s| s.index_range.start.min(count)..s.index_range.end.min(count))
+            .collect();
+        Some(Self {
+            vertex_buffer,
+            index_buffer,
+            indices: 0..count,
+            submeshes,
+        })
+    }
+
+    /// The index range of a submesh (`None`: everything). An unknown submesh draws nothing.
+    pub fn range(&self, submesh: Option<u32>) -> Range<u32> {
+        match submesh {
+            None => self.indices.clone(),
+            Some(i) => self.submeshes.get(i as usize).cloned().unwrap_or(0..0),
+        }
+    }
+}

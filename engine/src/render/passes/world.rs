@@ -1,0 +1,38 @@
+//! The world pass: clears colour and depth, draws the world layer.
+use super::{ColorTarget, DrawItem, PassInputs, draw};
+
+/// Records the world pass. With MSAA the colour is stored unresolved for the cockpit pass,
+/// which resolves it. Returns the draw calls.
+pub fn record(
+    encoder: &mut wgpu::CommandEncoder,
+    color: ColorTarget<'_>,
+    depth: &wgpu::TextureView,
+    clear: wgpu::Color,
+    inputs: PassInputs<'_>,
+    items: &[DrawItem<'_>],
+) -> u32 {
+    let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+        label: Some("world pass"),
+        color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+            view: color.view,
+            depth_slice: None,
+            resolve_target: None,
+            ops: wgpu::Operations {
+                load: wgpu::LoadOp::Clear(clear),
+                store: wgpu::StoreOp::Store,
+            },
+        })],
+        depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+            view: depth,
+            depth_ops: Some(wgpu::Operations {
+                load: wgpu::LoadOp::Clear(1.0),
+                store: wgpu::StoreOp::Discard,
+            }),
+            stencil_ops: None,
+        }),
+        timestamp_writes: None,
+        occlusion_query_set: None,
+        multiview_mask: None,
+    });
+    draw(&mut pass, inputs, items)
+}

@@ -1,0 +1,415 @@
+//! Shaders and pipelines: sources on disk (hot-reloaded) with embedded fallbacks, CPU validation
+//! with naga, and pipelines rebuilt inside error scopes so a broken edit keeps the last good one.
+use super::batch::InstanceData;
+use super::gpu_mesh::vertex_layout;
+use super::resources::ShaderError;
+use std::collections::HashMap;
+use std::path::{Path, PathBuf};
+use std::time::{Duration, Instant, SystemTime};
+
+/// The shaders the engine ships, as `(file name, embedded copy)`.
+pub const SHADERS: &[(&str, &str)] = &[("phong.wgsl", include_str!("../../../shaders/phong.wgsl"))];
+
+/// How often [`Pipelines::poll_changes`] looks at the files' modification times.
+pub const RELOAD_POLL_INTERVAL: Duration = Duration::from_millis(250);
+
+/// Vertex attributes of [`InstanceData`]: world matrix columns at 4..=7, normal matrix
+/// columns at 8..=10.
+pub const INSTANCE_ATTRIBUTES: [wgpu::VertexAttribute; 7] = wgpu::vertex_attr_array![
+    4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4,
+    8 => Float32x4, 9 => Float32x4, 10 => Float32x4
+];
+
+/// Parses and validates WGSL with naga, on the CPU. Errors carry file, line and column.
+pub fn validate_wgsl(file: &str, source: &str) -> Result<naga::Module, ShaderError> {
+    let module = naga::front::wgsl::parse_str(source).map_err(|e| {
+        let (line, column) = e
+            .location(source)
+            .map_or((0, 0), |l| (l.line_number, l.line_position));
+        ShaderError {
+            file: file.to_owned(),
+            line,
+            column,
+            message: e.message().to_owned(),
+        }
+    })?;
+    naga::valid::Validator::new(
+        naga::valid::ValidationFlags::all(),
+        naga::valid::Capabilities::all(),
+    )
+    .validate(&module)
+    .map_err(|e| {
+        let (line, column) = e
+            .location(source)
+            .map_or((0, 0), |l| (l.line_number, l.line_position));
+        ShaderError {
+            file: file.to_owned(),
+            line,
+            column,
+            message: e.emit_to_string(source).trim().to_owned(),
+        }
+    })?;
+    Ok(module)
+}
+
+/// Where shaders are read from: `ENGINE_SHADER_DIR`, else `./shaders`, else the source tree's
+/// `shaders/`; `None` (embedded copies only) when none exists.
+pub fn default_shader_dir() -> Option<PathBuf> {
+    let candidates = [
+        std::env::var_os("ENGINE_SHADER_DIR").map(PathBuf::from),
+        Some(PathBuf::from("shaders")),
+        Some(Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders")),
+    ];
+    candidates
+        .into_iter()
+        .flatten()
+        .find(|d| d.join(SHADERS[0].0).is_file())
+}
+
+/// What a pipeline variant is built for.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct PipelineKey {
+    /// Colour target format.
+    pub format: wgpu::TextureFormat,
+    /// MSAA samples.
+    pub samples: u32,
+    /// `Cw` for ordinary instances, `Ccw` for mirrored ones.
+    pub front_face: wgpu::FrontFace,
+}
+
+/// The Phong shader's module and its pipeline variants. Lives in the renderer.
+#[derive(Debug)]
+pub struct Pipelines {
+    dir: Option<PathBuf>,
+    file: &'static str,
+    embedded: &'static str,
+    source: String,
+    modified: Option<SystemTime>,
+    last_poll: Instant,
+    module: wgpu::ShaderModule,
+    layout: wgpu::PipelineLayout,
+    variants: HashMap<PipelineKey, wgpu::RenderPipeline>,
+    /// Errors of the last (re)build; empty when it succeeded.
+    pub errors: Vec<ShaderError>,
+    /// Successful builds so far.
+    pub generation: u64,
+}
+
+impl Pipelines {
+    /// Loads `phong.wgsl` from `dir` (falling back to the embedded copy when the file is
+    /// absent or broken at start-up).
+    pub fn new(
+        device: &wgpu::Device,
+        layout: wgpu::PipelineLayout,
+        dir: Option<PathBuf>,
+    ) -> Result<Self, ShaderError> {
+        let (file, embedded) = SHADERS[0];
+        let mut errors = Vec::new();
+        let mut modified = None;
+        let mut source = embedded.to_owned();
+        if let Some(path) = dir.as_ref().map(|d| d.join(file)) {
+            match std::fs::read_to_string(&path) {
+                Ok(s) => match validate_wgsl(&path.display().to_string(), &s) {
+                    Ok(_) => {
+                        source = s;
+                        modified = mtime(&path);
+                    }
+                    Err(e) => {
+                        log::error!("{e}; using the built-in {file}");
+                        modified = mtime(&path);
+                        errors.push(e);
+                    }
+                },
+                Err(e) => log::warn!("{}: {e}; using the built-in copy", path.display()),
+            }
+        }
+        let module = create_module(device, &display_name(dir.as_deref(), file), &source)?;
+        Ok(Self {
+            dir,
+            file,
+            embedded,
+            source,
+            modified,
+            last_poll: Instant::now(),
+            module,
+            layout,
+            variants: HashMap::new(),
+            errors,
+            generation: 1,
+        })
+    }
+
+    /// The pipeline for `key`, built on first use. `None` only if building it failed (logged,
+    /// and recorded in [`Self::errors`]).
+    pub fn get(
+        &mut self,
+        device: &wgpu::Device,
+        key: PipelineKey,
+    ) -> Option<&wgpu::RenderPipeline> {
+        if !self.variants.contains_key(&key) {
+            match build_pipeline(device, &self.layout, &self.module, key) {
+                Ok(p) => {
+                    self.variants.insert(key, p);
+                }
+                Err(message) => {
+                    let e = ShaderError {
+                        file: display_name(self.dir.as_deref(), self.file),
+                        line: 0,
+                        column: 0,
+                        message,
+                    };
+                    log::error!("{e}");
+                    self.errors.push(e);
+                    return None;
+                }
+            }
+        }
+        self.variants.get(&key)
+    }
+
+    /// The pipeline for `key` if it is built.
+    pub fn cached(&self, key: PipelineKey) -> Option<&wgpu::RenderPipeline> {
+        self.variants.get(&key)
+    }
+
+    /// Checks the shader file's modification time, at most every [`RELOAD_POLL_INTERVAL`],
+    /// and reloads when it changed. Returns `true` when new pipelines are in use.
+    pub fn poll_changes(&mut self, device: &wgpu::Device) -> bool {
+        if self.last_poll.elapsed() < RELOAD_POLL_INTERVAL {
+            return false;
+        }
+        self.last_poll = Instant::now();
+        let Some(path) = self.dir.as_ref().map(|d| d.join(self.file)) else {
+            return false;
+        };
+        let now = mtime(&path);
+        if now.is_none() || now == self.modified {
+            return false;
+        }
+        self.reload(device)
+    }
+
+    /// Reloads the shader from disk now (the game binds this to F5). On any error — parse,
+    /// validation, module or pipeline creation — the old pipelines stay in use and the error,
+    /// with file, line and column, goes to [`Self::errors`] and the log. Returns `true` when
+    /// the new shader is in use.
+    pub fn reload(&mut self, device: &wgpu::Device) -> bool {
+        let Some(path) = self.dir.as_ref().map(|d| d.join(self.file)) else {
+            // No folder: the embedded copy is all there is.
+            self.source = self.embedded.to_owned();
+            return false;
+        };
+        self.modified = mtime(&path);
+        let name = path.display().to_string();
+        let source = match std::fs::read_to_string(&path) {
+            Ok(s) => s,
+            Err(e) => {
+                self.fail(ShaderError {
+                    file: name,
+                    line: 0,
+                    column: 0,
+                    message: e.to_string(),
+                });
+                return false;
+            }
+        };
+        if let Err(e) = validate_wgsl(&name, &source) {
+            self.fail(e);
+            return false;
+        }
+        let module = match create_module(device, &name, &source) {
+            Ok(m) => m,
+            Err(e) => {
+                self.fail(e);
+                return false;
+            }
+        };
+        let mut variants = HashMap::new();
+        for key in self.variants.keys() {
+            match build_pipeline(device, &self.layout, &module, *key) {
+                Ok(p) => {
+                    variants.insert(*key, p);
+                }
+                Err(message) => {
+                    self.fail(ShaderError {
+                        file: name,
+                        line: 0,
+                        column: 0,
+                        message,
+                    });
+                    return false;
+                }
+            }
+        }
+        self.module = module;
+        self.variants = variants;
+        self.source = source;
+        self.errors.clear();
+        self.generation += 1;
+        log::info!("reloaded {name}");
+        true
+    }
+
+    fn fail(&mut self, e: ShaderError) {
+        log::error!("shader reload failed, keeping the last good pipeline: {e}");
+        self.errors = vec![e];
+    }
+}
+
+fn mtime(path: &Path) -> Option<SystemTime> {
+    std::fs::metadata(path).and_then(|m| m.modified()).ok()
+}
+
+fn display_name(dir: Option<&Path>, file: &str) -> String {
+    match dir {
+        Some(d) => d.join(file).display().to_string(),
+        None => format!("<embedded>/{file}"),
+    }
+}
+
+/// Creates a shader module inside a validation error scope and turns compilation messages into
+/// a [`ShaderError`] with line and column.
+fn create_module(
+    device: &wgpu::Device,
+    name: &str,
+    source: &str,
+) -> Result<wgpu::ShaderModule, ShaderError> {
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some(name),
+        source: wgpu::ShaderSource::Wgsl(source.into()),
+    });
+    let info = pollster::block_on(module.get_compilation_info());
+    let scoped = pollster::block_on(scope.pop());
+    if let Some(m) = info
+        .messages
+        .iter()
+        .find(|m| m.message_type == wgpu::CompilationMessageType::Error)
+    {
+        let (line, column) = m
+            .location
+            .map_or((0, 0), |l| (l.line_number, l.line_position));
+        return Err(ShaderError {
+            file: name.to_owned(),
+            line,
+            column,
+            message: m.message.clone(),
+        });
+    }
+    if let Some(e) = scoped {
+        return Err(ShaderError {
+            file: name.to_owned(),
+            line: 0,
+            column: 0,
+            message: e.to_string(),
+        });
+    }
+    Ok(module)
+}
+
+fn build_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    key: PipelineKey,
+) -> Result<wgpu::RenderPipeline, String> {
+    let label = format!(
+        "phong pipeline ({:?}, {}x, front {:?})",
+        key.format, key.samples, key.front_face
+    );
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let instance_layout = wgpu::VertexBufferLayout {
+        array_stride: size_of::<InstanceData>() as wgpu::BufferAddress,
+        step_mode: wgpu::VertexStepMode::Instance,
+        attributes: &INSTANCE_ATTRIBUTES,
+    };
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(&label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(vertex_layout()), Some(instance_layout)],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: key.front_face,
+            cull_mode: Some(wgpu::Face::Back),
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: super::renderer::DEPTH_FORMAT,
+            depth_write_enabled: Some(true),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: key.samples,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: key.format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    match pollster::block_on(scope.pop()) {
+        Some(e) => Err(format!("{label}: {e}")),
+        None => Ok(pipeline),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Every `.wgsl` in `shaders/` parses and validates (no GPU needed).
+    #[test]
+    fn every_shader_in_the_folder_validates() {
+        let dir = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
+        let mut checked = 0;
+        let mut failures = Vec::new();
+        for entry in std::fs::read_dir(&dir).into_iter().flatten().flatten() {
+            let path = entry.path();
+            if path.extension().is_some_and(|e| e == "wgsl") {
+                let source = std::fs::read_to_string(&path).unwrap_or_default();
+                if let Err(e) = validate_wgsl(&path.display().to_string(), &source) {
+                    failures.push(e.to_string());
+                }
+                checked += 1;
+            }
+        }
+        assert!(checked >= 1, "no shaders found in {}", dir.display());
+        assert!(
+            failures.is_empty(),
+            "invalid shaders:\n{}",
+            failures.join("\n")
+        );
+    }
+
+    #[test]
+    fn embedded_copies_validate() {
+        for (name, source) in SHADERS {
+            if let Err(e) = validate_wgsl(name, source) {
+                panic!("embedded {e}");
+            }
+        }
+    }
+
+    #[test]
+    fn errors_carry_line_and_column() {
+        let e = validate_wgsl("bad.wgsl", "fn main() {\n  let x = ;\n}\n").unwrap_err();
+        assert_eq!((e.file.as_str(), e.line), ("bad.wgsl", 2), "{e}");
+        assert!(e.column > 0, "{e}");
+        assert!(e.to_string().starts_with("bad.wgsl:2:"), "{e}");
+    }
+}

@@ -1,0 +1,216 @@
+//! Global render settings and per-frame reports.
+use bevy_ecs::resource::Resource;
+use glam::{Vec3, Vec4};
+use std::{fmt, str::FromStr, time::Duration};
+
+/// The scene's one directional light.
+///
+/// Written by game code; read each frame by the renderer (per-frame bind group).
+#[derive(Resource, Debug, Clone, Copy, PartialEq)]
+pub struct DirectionalLight {
+    /// World-space direction *towards* the light (the seed's `LightDir`); normalised on upload,
+    /// a zero or non-finite vector falls back to the default.
+    pub direction: Vec3,
+    /// Linear colour (`col_Light`).
+    pub color: Vec3,
+}
+
+impl Default for DirectionalLight {
+    fn default() -> Self {
+        Self {
+            direction: Vec3::new(0.4, 1.0, -0.6).normalize(),
+            color: Vec3::ONE,
+        }
+    }
+}
+
+impl DirectionalLight {
+    /// The unit direction towards the light, never NaN.
+    pub fn unit_direction(&self) -> Vec3 {
+        self.direction
+            .try_normalize()
+            .unwrap_or_else(|| Self::default().direction)
+    }
+}
+
+/// The ambient light colour (`col_LightAmbient`), linear.
+#[derive(Resource, Debug, Clone, Copy, PartialEq)]
+pub struct AmbientLight {
+    /// Linear colour.
+    pub color: Vec3,
+}
+
+impl Default for AmbientLight {
+    fn default() -> Self {
+        Self { color: Vec3::ONE }
+    }
+}
+
+/// The colour the world pass clears to, linear RGBA.
+#[derive(Resource, Debug, Clone, Copy, PartialEq)]
+pub struct ClearColor(pub Vec4);
+
+impl Default for ClearColor {
+    fn default() -> Self {
+        Self(Vec4::new(0.005, 0.006, 0.012, 1.0))
+    }
+}
+
+/// What the fragment shader outputs: the lit result, an input, or one Phong term alone.
+/// Changeable at run time; the names are the command line's.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Hash, Default)]
+#[repr(u32)]
+pub enum DebugView {
+    /// The full Phong result.
+    #[default]
+    Lit = 0,
+    /// World normal as colour, `n × 0.5 + 0.5`.
+    Normals = 1,
+    /// Texture coordinates as red and green.
+    Texcoords = 2,
+    /// `fract` of the world position (a 1-unit grid of colour ramps).
+    WorldPosition = 3,
+    /// Distance from the eye `d`, as grey `d / (1 + d)`.
+    Depth = 4,
+    /// The diffuse term alone.
+    Diffuse = 5,
+    /// The specular term alone.
+    Specular = 6,
+    /// The ambient term alone.
+    Ambient = 7,
+    /// The glow term alone.
+    Glow = 8,
+}
+
+impl DebugView {
+    /// Every view, in shader-index order.
+    pub const ALL: [DebugView; 9] = [
+        DebugView::Lit,
+        DebugView::Normals,
+        DebugView::Texcoords,
+        DebugView::WorldPosition,
+        DebugView::Depth,
+        DebugView::Diffuse,
+        DebugView::Specular,
+        DebugView::Ambient,
+        DebugView::Glow,
+    ];
+
+    /// The command-line name.
+    pub fn name(self) -> &'static str {
+        match self {
+            DebugView::Lit => "lit",
+            DebugView::Normals => "normals",
+            DebugView::Texcoords => "texcoords",
+            DebugView::WorldPosition => "world-position",
+            DebugView::Depth => "depth",
+            DebugView::Diffuse => "diffuse",
+            DebugView::Specular => "specular",
+            DebugView::Ambient => "ambient",
+            DebugView::Glow => "glow",
+        }
+    }
+
+    /// The value the shader switches on.
+    pub fn to_shader_index(self) -> u32 {
+        self as u32
+    }
+}
+
+impl fmt::Display for DebugView {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// An unknown debug view name.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error(
+    "unknown debug view `{name}`; expected one of lit, normals, texcoords, world-position, depth, diffuse, specular, ambient, glow"
+)]
+pub struct UnknownDebugView {
+    /// What was asked for.
+    pub name: String,
+}
+
+impl FromStr for DebugView {
+    type Err = UnknownDebugView;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        DebugView::ALL
+            .into_iter()
+            .find(|v| v.name().eq_ignore_ascii_case(s.trim()))
+            .ok_or_else(|| UnknownDebugView { name: s.to_owned() })
+    }
+}
+
+/// What the last frame cost. `batches`, `instances` and the extract time are written by
+/// [`extract_render_batches`](super::extract_render_batches); draw calls, triangles, prepare
+/// and encode times by the renderer when it records the frame.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FrameStats {
+    /// Draw calls recorded (one per batch whose mesh is on the GPU).
+    pub draw_calls: u32,
+    /// Distinct (layer, winding, mesh, submesh, material) groups extracted.
+    pub batches: u32,
+    /// Instances extracted.
+    pub instances: u32,
+    /// Triangles drawn, over all instances.
+    pub triangles: u64,
+    /// CPU time of extraction and batching.
+    pub extract: Duration,
+    /// CPU time of uploads (meshes, textures, materials, instances, uniforms).
+    pub prepare: Duration,
+    /// CPU time of recording the passes.
+    pub encode: Duration,
+}
+
+/// A shader compile or validation error, with where it is.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{file}:{line}:{column}: {message}")]
+pub struct ShaderError {
+    /// The shader file (as shown to the user; `<embedded>/name.wgsl` for built-in copies).
+    pub file: String,
+    /// 1-based line, 0 when unknown.
+    pub line: u32,
+    /// 1-based column, 0 when unknown.
+    pub column: u32,
+    /// What is wrong.
+    pub message: String,
+}
+
+/// The state of the shaders, for the game to show: the last reload's errors (empty when every
+/// shader compiled) and how many reloads succeeded. Written by the renderer.
+#[derive(Resource, Debug, Clone, PartialEq, Eq, Default)]
+pub struct ShaderStatus {
+    /// Errors of the latest attempt; drawing continues with the last good pipeline.
+    pub errors: Vec<ShaderError>,
+    /// Successful (re)builds so far.
+    pub generation: u64,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn debug_view_names_round_trip() {
+        for v in DebugView::ALL {
+            assert_eq!(v.name().parse::<DebugView>(), Ok(v), "{v} must parse");
+            assert_eq!(DebugView::ALL[v.to_shader_index() as usize], v);
+        }
+        assert!(
+            "normal".parse::<DebugView>().is_err(),
+            "unknown names are errors"
+        );
+    }
+
+    #[test]
+    fn zero_light_direction_falls_back() {
+        let l = DirectionalLight {
+            direction: Vec3::ZERO,
+            color: Vec3::ONE,
+        };
+        assert!(l.unit_direction().is_normalized());
+    }
+}

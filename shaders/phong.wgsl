@@ -1,0 +1,139 @@
+// The seed's mesh shaders (assignment 6): transformation in the vertex stage, Phong lighting in
+// world space in the fragment stage, plus the debug views.
+//
+// Bind groups by update frequency: 0 per frame, 1 per material; per-instance matrices come in
+// as a vertex buffer stepped per instance. Struct field order matches the `#[repr(C)]` Rust
+// structs: `FrameUniform`/`MaterialUniform` (engine/src/render/renderer.rs) and `Vertex` /
+// `InstanceData` (engine/src/assets/mesh.rs, engine/src/render/batch.rs).
+
+struct Frame {
+    clip_from_world: mat4x4<f32>,
+    // xyz: the eye in world space; w unused.
+    eye: vec4<f32>,
+    // xyz: unit direction towards the light, world space; w unused.
+    light_direction: vec4<f32>,
+    // rgb: col_Light (linear); a unused.
+    light_color: vec4<f32>,
+    // rgb: col_LightAmbient (linear); a unused.
+    ambient_color: vec4<f32>,
+    // Index of the DebugView: 0 lit, 1 normals, 2 texcoords, 3 world-position, 4 depth,
+    // 5 diffuse, 6 specular, 7 ambient, 8 glow.
+    debug_view: u32,
+    _pad0: u32,
+    _pad1: u32,
+    _pad2: u32,
+}
+
+struct MaterialConstants {
+    c_d: f32,
+    c_s: f32,
+    c_a: f32,
+    c_g: f32,
+    shininess: f32,
+    _pad0: f32,
+    _pad1: f32,
+    _pad2: f32,
+}
+
+@group(0) @binding(0) var<uniform> frame: Frame;
+
+@group(1) @binding(0) var<uniform> material: MaterialConstants;
+@group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
+@group(1) @binding(2) var specular_texture: texture_2d<f32>;
+@group(1) @binding(3) var glow_texture: texture_2d<f32>;
+@group(1) @binding(4) var material_sampler: sampler;
+
+struct VertexIn {
+    @location(0) position: vec3<f32>,
+    @location(1) texcoord: vec2<f32>,
+    @location(2) normal: vec3<f32>,
+    @location(3) tangent: vec3<f32>,
+}
+
+struct InstanceIn {
+    @location(4) world_from_local_0: vec4<f32>,
+    @location(5) world_from_local_1: vec4<f32>,
+    @location(6) world_from_local_2: vec4<f32>,
+    @location(7) world_from_local_3: vec4<f32>,
+    @location(8) normal_from_local_0: vec4<f32>,
+    @location(9) normal_from_local_1: vec4<f32>,
+    @location(10) normal_from_local_2: vec4<f32>,
+}
+
+struct VertexOut {
+    @builtin(position) clip_position: vec4<f32>,
+    @location(0) world_position: vec3<f32>,
+    @location(1) texcoord: vec2<f32>,
+    @location(2) world_normal: vec3<f32>,
+    @location(3) world_tangent: vec3<f32>,
+}
+
+// normalize() of a zero vector is NaN; degenerate tangents stay zero instead.
+fn safe_normalize(v: vec3<f32>) -> vec3<f32> {
+    let len = length(v);
+    return select(vec3<f32>(0.0), v / len, len > 1e-20);
+}
+
+@vertex
+fn vs_main(vertex: VertexIn, instance: InstanceIn) -> VertexOut {
+    let world_from_local = mat4x4<f32>(
+        instance.world_from_local_0,
+        instance.world_from_local_1,
+        instance.world_from_local_2,
+        instance.world_from_local_3,
+    );
+    let normal_from_local = mat3x3<f32>(
+        instance.normal_from_local_0.xyz,
+        instance.normal_from_local_1.xyz,
+        instance.normal_from_local_2.xyz,
+    );
+    // dehom_1 without the division: world_from_local has no projective part (w = 1).
+    let world = world_from_local * vec4<f32>(vertex.position, 1.0);
+    var out: VertexOut;
+    out.clip_position = frame.clip_from_world * world;
+    out.world_position = world.xyz;
+    out.texcoord = vertex.texcoord;
+    out.world_normal = safe_normalize(normal_from_local * vertex.normal);
+    out.world_tangent = safe_normalize((world_from_local * vec4<f32>(vertex.tangent, 0.0)).xyz);
+    return out;
+}
+
+@fragment
+fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
+    // Sampled before any branch: implicit derivatives need uniform control flow.
+    let mat_diffuse = textureSample(diffuse_texture, material_sampler, in.texcoord).rgb;
+    let mat_specular = textureSample(specular_texture, material_sampler, in.texcoord).rgb;
+    let mat_glow = textureSample(glow_texture, material_sampler, in.texcoord).rgb;
+    let col_light = frame.light_color.rgb;
+    let col_light_ambient = frame.ambient_color.rgb;
+
+    let n = safe_normalize(in.world_normal);
+    let l = frame.light_direction.xyz;
+    let r = reflect(-l, n);
+    let v = safe_normalize(frame.eye.xyz - in.world_position);
+
+    let diffuse = material.c_d * mat_diffuse * saturate(dot(n, l)) * col_light;
+    // pow(0, 0) is undefined: an exponent of 0 or less means "no falloff".
+    let r_dot_v = saturate(dot(r, v));
+    let falloff = select(1.0, pow(r_dot_v, material.shininess), material.shininess > 0.0);
+    let specular = material.c_s * mat_specular * falloff * col_light;
+    let ambient = material.c_a * mat_diffuse * col_light_ambient;
+    let glow = material.c_g * mat_glow;
+
+    var color: vec3<f32>;
+    switch frame.debug_view {
+        case 1u: { color = n * 0.5 + 0.5; }
+        case 2u: { color = vec3<f32>(in.texcoord, 0.0); }
+        case 3u: { color = fract(in.world_position); }
+        case 4u: {
+            let d = distance(frame.eye.xyz, in.world_position);
+            color = vec3<f32>(d / (1.0 + d));
+        }
+        case 5u: { color = diffuse; }
+        case 6u: { color = specular; }
+        case 7u: { color = ambient; }
+        case 8u: { color = glow; }
+        default: { color = diffuse + specular + ambient + glow; }
+    }
+    return vec4<f32>(color, 1.0);
+}
