@@ -31,6 +31,15 @@ impl GpuContext {
         Self::from_instance(instance, None)
     }
 
+    /// A headless context on the given backends when `WGPU_BACKEND` is unset (it still wins
+    /// when set), e.g. `Backends::VULKAN` to skip the GLES probe in tests.
+    pub fn headless_with_backends(backends: wgpu::Backends) -> Result<Self, RenderError> {
+        let mut desc = wgpu::InstanceDescriptor::new_without_display_handle();
+        desc.backends = backends;
+        let instance = wgpu::Instance::new(desc.with_env());
+        Self::from_instance(instance, None)
+    }
+
     /// A context whose adapter can present to `surface` (created from `instance`).
     pub fn for_surface(
         instance: wgpu::Instance,

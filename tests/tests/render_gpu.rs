@@ -1,0 +1,633 @@
+//! GPU tests of the renderer: golden images, the Phong formula pixel by pixel, batching draw
+//! counts, mirrored culling, the cockpit layer, hot reload.
+//!
+//! Without an adapter each test prints one skip line and passes, unless `ENGINE_REQUIRE_GPU=1`
+//! (CI), where it fails. `WGPU_BACKEND` defaults to Vulkan (lavapipe in CI). Golden references
+//! live in `tests/golden/`; `UPDATE_GOLDEN=1` rewrites them, a missing one fails.
+use anyhow::{Context as _, Result, bail};
+use bevy_ecs::{hierarchy::ChildOf, world::World};
+use engine::app::App;
+use engine::assets::{Aabb, Assets, ColorSpace, MeshData, Submesh, TextureData, Vertex};
+use engine::camera::{Camera, CameraPlugin};
+use engine::render::{
+    CockpitLayer, DebugView, DirectionalLight, FrameStats, GpuContext, Material, Mesh,
+    RenderPlugin, Renderer, RendererConfig, capture_app_frame,
+};
+use engine::transform::{Transform, TransformPlugin};
+use glam::{Quat, Vec3, Vec4};
+use image::RgbaImage;
+use std::path::{Path, PathBuf};
+use std::sync::OnceLock;
+
+const W: u32 = 256;
+const H: u32 = 192;
+
+// ---------------------------------------------------------------- GPU helper
+
+/// The shared GPU context, or `None` (after one printed skip line) when there is no adapter.
+/// With `ENGINE_REQUIRE_GPU=1` a missing adapter is a failure.
+fn gpu(test: &str) -> Option<GpuContext> {
+    static CTX: OnceLock<Result<GpuContext, String>> = OnceLock::new();
+    let ctx = CTX.get_or_init(|| {
+        GpuContext::headless_with_backends(wgpu::Backends::VULKAN).map_err(|e| e.to_string())
+    });
+    match ctx {
+        Ok(c) => Some(c.clone()),
+        Err(e) => {
+            if std::env::var("ENGINE_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+                panic!("ENGINE_REQUIRE_GPU=1 but {e}");
+            }
+            println!("SKIP {test}: {e}");
+            None
+        }
+    }
+}
+
+fn renderer(ctx: &GpuContext) -> Renderer {
+    Renderer::new(
+        ctx,
+        RendererConfig {
+            no_hot_reload: true,
+            ..Default::default()
+        },
+    )
+    .expect("renderer")
+}
+
+// ---------------------------------------------------------------- golden images
+
+fn golden_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("golden")
+}
+
+/// Compares with `tests/golden/<case>.png`: a channel may differ by `tolerance`, and at most
+/// `budget` pixels may exceed it. On failure writes `<case>-actual.png` and `<case>-diff.png`.
+fn check_golden(case: &str, actual: &RgbaImage) -> Result<()> {
+    let tolerance = 3u8;
+    let budget = (actual.width() * actual.height()) as usize / 500;
+    let dir = golden_dir();
+    let reference = dir.join(format!("{case}.png"));
+    let actual_path = dir.join(format!("{case}-actual.png"));
+    let diff_path = dir.join(format!("{case}-diff.png"));
+    if std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1") {
+        actual.save(&reference)?;
+        let _ = std::fs::remove_file(&actual_path);
+        let _ = std::fs::remove_file(&diff_path);
+        return Ok(());
+    }
+    let expected = match image::open(&reference) {
+        Ok(i) => i.to_rgba8(),
+        Err(e) => {
+            actual.save(&actual_path)?;
+            bail!(
+                "missing golden {} ({e}); actual written to {}; run with UPDATE_GOLDEN=1 to accept",
+                reference.display(),
+                actual_path.display()
+            );
+        }
+    };
+    if expected.dimensions() != actual.dimensions() {
+        actual.save(&actual_path)?;
+        bail!("{case}: size {:?} != reference {:?}", actual.dimensions(), expected.dimensions());
+    }
+    let mut diff = RgbaImage::new(actual.width(), actual.height());
+    let mut bad = 0usize;
+    let mut worst = 0u8;
+    for (x, y, a) in actual.enumerate_pixels() {
+        let e = expected.get_pixel(x, y);
+        let d = (0..4).map(|c| a[c].abs_diff(e[c])).max().unwrap_or(0);
+        worst = worst.max(d);
+        if d > tolerance {
+            bad += 1;
+            diff.put_pixel(x, y, image::Rgba([255, 0, 255, 255]));
+        } else {
+            let g = a[0] / 4;
+            diff.put_pixel(x, y, image::Rgba([g, g, g, 255]));
+        }
+    }
+    if bad > budget {
+        actual.save(&actual_path)?;
+        diff.save(&diff_path)?;
+        bail!(
+            "{case}: {bad} pixels differ by more than {tolerance}/255 (budget {budget}, worst {worst}); see {} and {}",
+            actual_path.display(),
+            diff_path.display()
+        );
+    }
+    let _ = std::fs::remove_file(&actual_path);
+    let _ = std::fs::remove_file(&diff_path);
+    Ok(())
+}
+
+// ---------------------------------------------------------------- scenes
+
+/// A unit cube (side 1, centred), 24 vertices, clockwise front faces as the engine expects.
+fn cube() -> MeshData {
+    let mut vertices = Vec::new();
+    let mut indices = Vec::new();
+    for n in [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z] {
+        let u = if n.y.abs() > 0.5 { Vec3::X } else { Vec3::Y.cross(n) };
+        let v = n.cross(u);
+        let base = vertices.len() as u32;
+        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
+            vertices.push(Vertex {
+                position: (0.5 * (n + a * u + b * v)).to_array(),
+                texcoord: [(a + 1.0) / 2.0, (1.0 - b) / 2.0],
+                normal: n.to_array(),
+                tangent: u.to_array(),
+            });
+        }
+        indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
+    }
+    mesh(vertices, indices)
+}
+
+/// A UV sphere of radius 0.5, clockwise front faces seen from outside.
+fn sphere() -> MeshData {
+    let (rings, segments) = (24u32, 48u32);
+    let mut vertices = Vec::new();
+    for r in 0..=rings {
+        let theta = std::f32::consts::PI * r as f32 / rings as f32;
+        for s in 0..=segments {
+            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
+            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            vertices.push(Vertex {
+                position: (0.5 * n).to_array(),
+                texcoord: [s as f32 / segments as f32, r as f32 / rings as f32],
+                normal: n.to_array(),
+                tangent: Vec3::new(-phi.sin(), 0.0, phi.cos()).to_array(),
+            });
+        }
+    }
+    let mut indices = Vec::new();
+    let at = |r: u32, s: u32| r * (segments + 1) + s;
+    for r in 0..rings {
+        for s in 0..segments {
+            for tri in [[at(r, s), at(r + 1, s), at(r + 1, s + 1)], [at(r, s), at(r + 1, s + 1), at(r, s + 1)]] {
+                let p = tri.map(|i| Vec3::from(vertices[i as usize].position));
+                let n = (p[1] - p[0]).cross(p[2] - p[0]);
+                if n.length_squared() < 1e-12 {
+                    continue; // degenerate at the poles
+                }
+                // The engine's front faces: (p1 - p0) × (p2 - p0) points outwards.
+                if n.dot(p[0] + p[1] + p[2]) > 0.0 {
+                    indices.extend(tri);
+                } else {
+                    indices.extend([tri[0], tri[2], tri[1]]);
+                }
+            }
+        }
+    }
+    mesh(vertices, indices)
+}
+
+/// A square of side 2 in the XY plane facing -Z (towards a camera looking down +Z).
+fn quad() -> MeshData {
+    let n = -Vec3::Z;
+    let (u, v) = (Vec3::X, Vec3::Y);
+    let vertices = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
+        .map(|(a, b)| Vertex {
+            position: (a * u + b * v).to_array(),
+            texcoord: [(a + 1.0) / 2.0, (1.0 - b) / 2.0],
+            normal: n.to_array(),
+            tangent: u.to_array(),
+        })
+        .to_vec();
+    // Clockwise seen from -Z: (p1-p0)×(p2-p0) must point at the viewer (-Z).
+    mesh(vertices, vec![0, 2, 1, 0, 3, 2])
+}
+
+fn mesh(vertices: Vec<Vertex>, indices: Vec<u32>) -> MeshData {
+    let bounds = Aabb::from_positions(vertices.iter().map(|v| &v.position)).unwrap_or(Aabb {
+        min: [0.0; 3],
+        max: [0.0; 3],
+    });
+    let n = indices.len() as u32;
+    MeshData {
+        vertices,
+        indices,
+        bounds,
+        submeshes: vec![Submesh {
+            material: 0,
+            index_range: 0..n,
+        }],
+        material_names: vec![String::new()],
+    }
+}
+
+fn checker(a: [u8; 4], b: [u8; 4], cs: ColorSpace) -> TextureData {
+    let mut data = Vec::new();
+    for y in 0..8 {
+        for x in 0..8 {
+            data.extend(if (x + y) % 2 == 0 { a } else { b });
+        }
+    }
+    TextureData::from_rgba8(8, 8, data, cs).expect("8x8")
+}
+
+fn app() -> App {
+    let mut app = App::new();
+    app.add_plugins((TransformPlugin, CameraPlugin, RenderPlugin));
+    app
+}
+
+fn camera_at(app: &mut App, eye: Vec3, target: Vec3) -> bevy_ecs::entity::Entity {
+    let mut t = Transform::from_translation(eye);
+    t.look_to(target - eye, Vec3::Y);
+    app.world_mut().spawn((Camera::default(), t)).id()
+}
+
+fn textured_material(world: &mut World) -> Material {
+    let mut tex = world.resource_mut::<Assets<TextureData>>();
+    let diffuse = tex.add(checker([220, 90, 40, 255], [240, 230, 210, 255], ColorSpace::Srgb));
+    let specular = tex.add(TextureData::solid([200, 200, 200, 255], ColorSpace::Linear));
+    let glow = tex.add(checker([0, 0, 0, 255], [0, 0, 60, 255], ColorSpace::Srgb));
+    Material::from_textures(Some(diffuse), Some(specular), Some(glow))
+}
+
+/// The lit textured cube scene: a cube turned to show three faces, seen from above-front.
+fn cube_scene() -> App {
+    let mut app = app();
+    let world = app.world_mut();
+    let (cube, ball) = {
+        let mut m = world.resource_mut::<Assets<MeshData>>();
+        (m.add(cube()), m.add(sphere()))
+    };
+    let material = textured_material(world);
+    world.spawn((
+        Mesh::new(cube),
+        material,
+        Transform::from_xyz(-0.55, 0.0, 0.0).with_rotation(Quat::from_rotation_y(0.6)),
+    ));
+    world.spawn((
+        Mesh::new(ball),
+        Material {
+            shininess: 12.0,
+            ..material
+        },
+        Transform::from_xyz(0.65, 0.0, 0.0).with_scale(Vec3::splat(0.9)),
+    ));
+    world.insert_resource(DirectionalLight {
+        direction: Vec3::new(-0.5, 1.0, -0.8),
+        color: Vec3::ONE,
+    });
+    camera_at(&mut app, Vec3::new(0.0, 1.2, -2.2), Vec3::ZERO);
+    app
+}
+
+fn capture(r: &mut Renderer, app: &mut App) -> RgbaImage {
+    capture_app_frame(r, app, W, H).expect("capture")
+}
+
+// ---------------------------------------------------------------- tests
+
+#[test]
+fn lit_textured_cube_matches_golden() -> Result<()> {
+    let Some(ctx) = gpu("lit_textured_cube_matches_golden") else { return Ok(()) };
+    let mut r = renderer(&ctx);
+    let mut app = cube_scene();
+    let img = capture(&mut r, &mut app);
+    let stats = *app.world().resource::<FrameStats>();
+    assert_eq!(stats.draw_calls, 2, "a cube and a sphere: two draws");
+    check_golden("lit_cube", &img)
+}
+
+#[test]
+fn each_debug_view_matches_golden() -> Result<()> {
+    let Some(ctx) = gpu("each_debug_view_matches_golden") else { return Ok(()) };
+    let mut r = renderer(&ctx);
+    let mut app = cube_scene();
+    let mut failures = Vec::new();
+    let mut images = Vec::new();
+    for view in DebugView::ALL {
+        app.insert_resource(view);
+        let img = capture(&mut r, &mut app);
+        if let Err(e) = check_golden(&format!("view_{}", view.name()), &img) {
+            failures.push(e.to_string());
+        }
+        images.push(img);
+    }
+    for i in 0..images.len() {
+        for j in i + 1..images.len() {
+            assert_ne!(
+                images[i], images[j],
+                "{} and {} render the same",
+                DebugView::ALL[i], DebugView::ALL[j]
+            );
+        }
+    }
+    if !failures.is_empty() {
+        bail!("{}", failures.join("\n"));
+    }
+    Ok(())
+}
+
+#[test]
+fn thousand_instances_of_two_meshes_and_two_materials_take_four_draws() -> Result<()> {
+    let Some(ctx) = gpu("thousand_instances") else { return Ok(()) };
+    let mut r = renderer(&ctx);
+    let mut app = app();
+    let world = app.world_mut();
+    let meshes = {
+        let mut m = world.resource_mut::<Assets<MeshData>>();
+        [m.add(cube()), m.add(quad())]
+    };
+    let a = textured_material(world);
+    let b = Material {
+        c_d: 0.9,
+        c_s: 0.1,
+        ..Material::default()
+    };
+    for i in 0..1000 {
+        let (x, y) = ((i % 40) as f32, (i / 40) as f32);
+        world.spawn((
+            Mesh::new(meshes[i % 2]),
+            if (i / 2) % 2 == 0 { a } else { b },
+            Transform::from_xyz(x - 19.5, y - 12.0, 30.0)
+                .with_rotation(Quat::from_rotation_y(i as f32 * 0.1))
+                .with_scale(Vec3::splat(0.7)),
+        ));
+    }
+    camera_at(&mut app, Vec3::ZERO, Vec3::Z);
+    let img = capture(&mut r, &mut app);
+    let stats = *app.world().resource::<FrameStats>();
+    assert_eq!(stats.instances, 1000);
+    assert_eq!(stats.batches, 4, "2 meshes × 2 materials");
+    assert_eq!(stats.draw_calls, 4, "one instanced draw per (mesh, material)");
+    assert_eq!(stats.triangles, 500 * 12 + 500 * 2);
+    check_golden("instances_1000", &img)
+}
+
+#[test]
+fn mirrored_object_is_culled_like_its_mirror_image() -> Result<()> {
+    let Some(ctx) = gpu("mirrored_object") else { return Ok(()) };
+    let mut r = renderer(&ctx);
+    // Camera and light on the plane x = 0: mirroring the cube in x must mirror the picture.
+    let scene = |scale_x: f32| {
+        let mut app = app();
+        let world = app.world_mut();
+        let cube = world.resource_mut::<Assets<MeshData>>().add(cube());
+        let material = textured_material(world);
+        world.spawn((
+            Mesh::new(cube),
+            material,
+            Transform::from_rotation(Quat::from_rotation_y(0.6))
+                .with_scale(Vec3::new(scale_x, 1.0, 1.0)),
+        ));
+        world.insert_resource(DirectionalLight {
+            direction: Vec3::new(0.0, 1.0, -0.8),
+            color: Vec3::ONE,
+        });
+        // Mirror the rotation too, so the mirrored cube is the exact mirror image.
+        if scale_x < 0.0 {
+            let mut q = world.query::<&mut Transform>();
+            for mut t in q.iter_mut(world) {
+                t.rotation = Quat::from_rotation_y(-0.6);
+            }
+        }
+        camera_at(&mut app, Vec3::new(0.0, 1.2, -2.2), Vec3::ZERO);
+        app
+    };
+    let normal = capture(&mut r, &mut scene(1.0));
+    let mut app = scene(-1.0);
+    let mirrored = capture(&mut r, &mut app);
+    let flipped = image::imageops::flip_horizontal(&normal);
+    let differing = flipped
+        .pixels()
+        .zip(mirrored.pixels())
+        .filter(|(a, b)| (0..3).any(|c| a[c].abs_diff(b[c]) > 6))
+        .count();
+    let outside = W * H / 100;
+    if differing as u32 > outside {
+        mirrored.save(golden_dir().join("mirrored-actual.png"))?;
+        bail!("mirrored cube differs from the flipped picture in {differing} pixels (inside faces drawn?)");
+    }
+    check_golden("mirrored", &mirrored)
+}
+
+#[test]
+fn cockpit_layer_is_drawn_in_front_of_a_wall_it_intersects() -> Result<()> {
+    let Some(ctx) = gpu("cockpit_layer") else { return Ok(()) };
+    let mut r = renderer(&ctx);
+    let mut app = app();
+    let world = app.world_mut();
+    let (cube_h, quad_h) = {
+        let mut m = world.resource_mut::<Assets<MeshData>>();
+        (m.add(cube()), m.add(quad()))
+    };
+    let wall = Material {
+        c_d: 0.0,
+        c_s: 0.0,
+        c_a: 0.0,
+        c_g: 1.0,
+        ..Material::default()
+    };
+    let wall_glow = world
+        .resource_mut::<Assets<TextureData>>()
+        .add(TextureData::solid([40, 200, 40, 255], ColorSpace::Srgb));
+    let wall = Material {
+        glow: Some(wall_glow),
+        ..wall
+    };
+    // The wall at z = 2 cuts the cube (centre z = 2.35, nearest edge 1.67): as world geometry
+    // only its nearest edge pokes through.
+    world.spawn((Mesh::new(quad_h), wall, Transform::from_xyz(0.0, 0.0, 2.0).with_scale(Vec3::splat(4.0))));
+    let cam = camera_at(&mut app, Vec3::ZERO, Vec3::Z);
+    let material = textured_material(app.world_mut());
+    let cockpit = app
+        .world_mut()
+        .spawn((
+            Mesh::new(cube_h),
+            material,
+            Transform::from_xyz(0.0, 0.0, 2.35).with_rotation(Quat::from_rotation_y(0.5)),
+            CockpitLayer,
+            ChildOf(cam),
+        ))
+        .id();
+    let img = capture(&mut r, &mut app);
+    assert_eq!(app.world().resource::<FrameStats>().draw_calls, 2);
+    // Without the layer, the wall hides the cube's far half; with it, none of it.
+    app.world_mut().entity_mut(cockpit).remove::<CockpitLayer>();
+    let clipped = capture(&mut r, &mut app);
+    if std::env::var("RENDER_TEST_DUMP").is_ok() {
+        img.save("/tmp/cockpit_in_front.png")?;
+        clipped.save("/tmp/cockpit_clipped.png")?;
+    }
+    let is_wall = |p: &image::Rgba<u8>| p[1] > 150 && p[0] < 120;
+    let wall_in_front = img.pixels().filter(|p| is_wall(p)).count();
+    let wall_clipped = clipped.pixels().filter(|p| is_wall(p)).count();
+    assert!(
+        wall_clipped > wall_in_front + 1500,
+        "the world-layer cube must be cut by the wall ({wall_clipped} wall pixels) and the cockpit one not ({wall_in_front})"
+    );
+    check_golden("cockpit_layer", &img)
+}
+
+fn srgb_to_linear(c: u8) -> f32 {
+    let c = f32::from(c) / 255.0;
+    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+}
+
+fn linear_to_srgb(l: f32) -> f32 {
+    let l = l.clamp(0.0, 1.0);
+    255.0 * if l <= 0.003_130_8 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 }
+}
+
+#[test]
+fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
+    let Some(ctx) = gpu("phong_pixel_check") else { return Ok(()) };
+    let mut r = renderer(&ctx);
+    let mut app = app();
+    let world = app.world_mut();
+    let quad_h = world.resource_mut::<Assets<MeshData>>().add(quad());
+    let (d, s, g) = ([200u8, 120, 80, 255], [180u8, 150, 120, 255], [30u8, 60, 20, 255]);
+    let material = {
+        let mut t = world.resource_mut::<Assets<TextureData>>();
+        Material {
+            diffuse: Some(t.add(TextureData::solid(d, ColorSpace::Srgb))),
+            specular: Some(t.add(TextureData::solid(s, ColorSpace::Linear))),
+            glow: Some(t.add(TextureData::solid(g, ColorSpace::Srgb))),
+            c_d: 0.5,
+            c_s: 0.4,
+            c_a: 0.1,
+            c_g: 0.5,
+            shininess: 20.0,
+        }
+    };
+    let light = Vec3::new(0.0, 0.5, -1.0).normalize();
+    let light_color = Vec3::new(1.0, 0.9, 0.8);
+    let ambient = Vec3::new(0.3, 0.3, 0.4);
+    world.insert_resource(DirectionalLight {
+        direction: light,
+        color: light_color,
+    });
+    world.insert_resource(engine::render::AmbientLight { color: ambient });
+    world.spawn((Mesh::new(quad_h), material, Transform::from_xyz(0.0, 0.0, 2.0)));
+    let cam = camera_at(&mut app, Vec3::ZERO, Vec3::Z);
+
+    let (px, py) = (W / 2, H / 2);
+    app.insert_resource(DebugView::Lit);
+    let _ = capture(&mut r, &mut app);
+    let view = *app
+        .world()
+        .get::<engine::camera::CameraView>(cam)
+        .context("camera view")?;
+    // The world point under the pixel centre, on the quad's plane z = 2.
+    let ndc = Vec4::new(
+        (px as f32 + 0.5) / W as f32 * 2.0 - 1.0,
+        1.0 - (py as f32 + 0.5) / H as f32 * 2.0,
+        0.5,
+        1.0,
+    );
+    let far = view.clip_from_world.inverse() * ndc;
+    let dir = (far.truncate() / far.w - view.eye).normalize();
+    let p = view.eye + dir * ((2.0 - view.eye.z) / dir.z);
+
+    let lin = |c: [u8; 4]| Vec3::new(srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]));
+    let mat_d = lin(d);
+    let mat_s = Vec3::new(f32::from(s[0]), f32::from(s[1]), f32::from(s[2])) / 255.0;
+    let mat_g = lin(g);
+    let n = -Vec3::Z;
+    let l = light;
+    let refl = -l - 2.0 * n.dot(-l) * n;
+    let v = (view.eye - p).normalize();
+    let diffuse = material.c_d * mat_d * n.dot(l).clamp(0.0, 1.0) * light_color;
+    let specular =
+        material.c_s * mat_s * refl.dot(v).clamp(0.0, 1.0).powf(material.shininess) * light_color;
+    let ambient_term = material.c_a * mat_d * ambient;
+    let glow = material.c_g * mat_g;
+    assert!(specular.x > 0.02, "the setup must show a specular highlight, got {specular}");
+
+    let mut report = Vec::new();
+    for (view_kind, expected) in [
+        (DebugView::Lit, diffuse + specular + ambient_term + glow),
+        (DebugView::Diffuse, diffuse),
+        (DebugView::Specular, specular),
+        (DebugView::Ambient, ambient_term),
+        (DebugView::Glow, glow),
+        (DebugView::Normals, n * 0.5 + 0.5),
+    ] {
+        app.insert_resource(view_kind);
+        let img = capture(&mut r, &mut app);
+        let got = img.get_pixel(px, py);
+        for c in 0..3 {
+            let want = linear_to_srgb(expected[c]);
+            let diff = (f32::from(got[c]) - want).abs();
+            if diff > 2.0 {
+                report.push(format!(
+                    "{view_kind}: channel {c} is {} but the formula gives {want:.2}",
+                    got[c]
+                ));
+            }
+        }
+    }
+    if !report.is_empty() {
+        bail!("{}", report.join("\n"));
+    }
+    Ok(())
+}
+
+#[test]
+fn broken_shader_edit_keeps_the_last_good_pipeline_and_reports_line_and_column() -> Result<()> {
+    let Some(ctx) = gpu("hot_reload") else { return Ok(()) };
+    let dir = tempfile::tempdir()?;
+    let good = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/phong.wgsl"))?;
+    std::fs::write(dir.path().join("phong.wgsl"), &good)?;
+    let mut r = Renderer::new(
+        &ctx,
+        RendererConfig {
+            shader_dir: Some(dir.path().to_path_buf()),
+            no_hot_reload: true,
+            ..Default::default()
+        },
+    )?;
+    let mut app = cube_scene();
+    let before = capture(&mut r, &mut app);
+
+    let broken = good.replace("let r = reflect(-l, n);", "let r = reflect(-l, n) +;");
+    std::fs::write(dir.path().join("phong.wgsl"), &broken)?;
+    assert!(!r.reload_shaders(), "a broken shader must not be taken");
+    let errors = r.shader_errors().to_vec();
+    let expected_line = broken
+        .lines()
+        .position(|l| l.contains("reflect(-l, n) +;"))
+        .context("edited line")? as u32
+        + 1;
+    assert_eq!(errors.len(), 1, "{errors:?}");
+    assert!(errors[0].file.ends_with("phong.wgsl"), "{}", errors[0]);
+    assert!(
+        (errors[0].line == expected_line || errors[0].line == expected_line + 1) && errors[0].column > 0,
+        "error at line {expected_line}, got {}",
+        errors[0]
+    );
+    let during = capture(&mut r, &mut app);
+    assert_eq!(before, during, "the last good pipeline keeps drawing");
+    let status = app.world().resource::<engine::render::ShaderStatus>().clone();
+    assert_eq!(status.errors, errors, "the game sees the error");
+
+    let red = good.replace(
+        "return vec4<f32>(color, 1.0);",
+        "return vec4<f32>(1.0, 0.0, 0.0, 1.0);",
+    );
+    std::fs::write(dir.path().join("phong.wgsl"), red)?;
+    assert!(r.reload_shaders(), "a fixed shader is taken: {:?}", r.shader_errors());
+    let after = capture(&mut r, &mut app);
+    assert_eq!(after.get_pixel(W / 2, H / 2)[0], 255, "the new shader draws");
+    assert!(app.world().resource::<engine::render::ShaderStatus>().errors.is_empty());
+    Ok(())
+}
+
+#[test]
+fn zero_and_oversized_targets_are_errors_not_panics() {
+    let Some(ctx) = gpu("bad_target_size") else { return };
+    let mut r = renderer(&ctx);
+    let mut app = cube_scene();
+    app.update();
+    for (w, h) in [(0, 10), (10, 0), (100_000, 10)] {
+        assert!(
+            engine::render::capture_world(&mut r, app.world_mut(), w, h).is_err(),
+            "{w}x{h} must be refused"
+        );
+    }
+    assert_eq!(ctx.uncaptured_error_count(), 0, "no validation errors");
+}
