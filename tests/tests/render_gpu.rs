@@ -631,3 +631,64 @@ fn zero_and_oversized_targets_are_errors_not_panics() {
     }
     assert_eq!(ctx.uncaptured_error_count(), 0, "no validation errors");
 }
+
+/// Spawns every submesh of an OBJ as children of `parent` (one entity per material slot).
+fn spawn_model(app: &mut App, obj: &Path, parent: bevy_ecs::entity::Entity, local: Transform) -> Result<()> {
+    use engine::assets::{ImportOptions, TextureRole, import_obj};
+    let model = import_obj(obj, &ImportOptions::default())?;
+    let world = app.world_mut();
+    let mesh = world.resource_mut::<Assets<MeshData>>().add(model.mesh.clone());
+    let root = world.spawn((local, ChildOf(parent))).id();
+    for (i, sub) in model.mesh.submeshes.iter().enumerate() {
+        let source = model.materials.get(sub.material).cloned().unwrap_or_default();
+        let mut textures = world.resource_mut::<Assets<TextureData>>();
+        let mut load = |p: &Option<PathBuf>, role| p.as_ref().map(|p| textures.load_texture(p, role, 4096).0);
+        let material = Material {
+            shininess: source.shininess,
+            ..Material::from_textures(
+                load(&source.diffuse_texture, TextureRole::Diffuse),
+                load(&source.specular_texture, TextureRole::Specular),
+                load(&source.glow_texture, TextureRole::Glow),
+            )
+        };
+        world.spawn((
+            Mesh::with_submesh(mesh, i as u32),
+            material,
+            Transform::IDENTITY,
+            CockpitLayer,
+            ChildOf(root),
+        ));
+    }
+    Ok(())
+}
+
+/// The real cockpit from the pilot's seat, placed as the seed says (child of the camera,
+/// scale 0.05, 180° about Y, at (0, -0.8, 2.1)). `WRITE_COCKPIT_RENDER=1` saves it as
+/// `docs/images/cockpit-render.png`.
+#[test]
+fn real_cockpit_renders_from_the_pilot_seat() -> Result<()> {
+    let Some(ctx) = gpu("real_cockpit") else { return Ok(()) };
+    let mut r = renderer(&ctx);
+    let mut app = app();
+    let cam = camera_at(&mut app, Vec3::ZERO, Vec3::Z);
+    let root = Path::new(env!("CARGO_MANIFEST_DIR")).join("..");
+    spawn_model(
+        &mut app,
+        &root.join("assets/cockpit/cockpit.obj"),
+        cam,
+        Transform::from_xyz(0.0, -0.8, 2.1)
+            .with_rotation(Quat::from_rotation_y(std::f32::consts::PI))
+            .with_scale(Vec3::splat(0.05)),
+    )?;
+    let (w, h) = if std::env::var("WRITE_COCKPIT_RENDER").is_ok() { (1280, 720) } else { (W, H) };
+    let img = capture_app_frame(&mut r, &mut app, w, h)?;
+    if std::env::var("WRITE_COCKPIT_RENDER").is_ok() {
+        img.save(root.join("docs/images/cockpit-render.png"))?;
+    }
+    let clear = img.get_pixel(0, 0);
+    let covered = img.pixels().filter(|p| *p != clear).count();
+    let stats = *app.world().resource::<FrameStats>();
+    assert!(stats.draw_calls >= 1 && stats.triangles > 100, "{stats:?}");
+    assert!(covered > (w * h / 4) as usize, "the cockpit must fill much of the view, covers {covered} pixels");
+    Ok(())
+}
