@@ -88,7 +88,11 @@ fn check_golden(case: &str, actual: &RgbaImage) -> Result<()> {
     };
     if expected.dimensions() != actual.dimensions() {
         actual.save(&actual_path)?;
-        bail!("{case}: size {:?} != reference {:?}", actual.dimensions(), expected.dimensions());
+        bail!(
+            "{case}: size {:?} != reference {:?}",
+            actual.dimensions(),
+            expected.dimensions()
+        );
     }
     let mut diff = RgbaImage::new(actual.width(), actual.height());
     let mut bad = 0usize;
@@ -126,7 +130,11 @@ fn cube() -> MeshData {
     let mut vertices = Vec::new();
     let mut indices = Vec::new();
     for n in [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z] {
-        let u = if n.y.abs() > 0.5 { Vec3::X } else { Vec3::Y.cross(n) };
+        let u = if n.y.abs() > 0.5 {
+            Vec3::X
+        } else {
+            Vec3::Y.cross(n)
+        };
         let v = n.cross(u);
         let base = vertices.len() as u32;
         for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
@@ -150,7 +158,11 @@ fn sphere() -> MeshData {
         let theta = std::f32::consts::PI * r as f32 / rings as f32;
         for s in 0..=segments {
             let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-            let n = Vec3::new(theta.sin() * phi.cos(), theta.cos(), theta.sin() * phi.sin());
+            let n = Vec3::new(
+                theta.sin() * phi.cos(),
+                theta.cos(),
+                theta.sin() * phi.sin(),
+            );
             vertices.push(Vertex {
                 position: (0.5 * n).to_array(),
                 texcoord: [s as f32 / segments as f32, r as f32 / rings as f32],
@@ -163,7 +175,10 @@ fn sphere() -> MeshData {
     let at = |r: u32, s: u32| r * (segments + 1) + s;
     for r in 0..rings {
         for s in 0..segments {
-            for tri in [[at(r, s), at(r + 1, s), at(r + 1, s + 1)], [at(r, s), at(r + 1, s + 1), at(r, s + 1)]] {
+            for tri in [
+                [at(r, s), at(r + 1, s), at(r + 1, s + 1)],
+                [at(r, s), at(r + 1, s + 1), at(r, s + 1)],
+            ] {
                 let p = tri.map(|i| Vec3::from(vertices[i as usize].position));
                 let n = (p[1] - p[0]).cross(p[2] - p[0]);
                 if n.length_squared() < 1e-12 {
@@ -239,7 +254,11 @@ fn camera_at(app: &mut App, eye: Vec3, target: Vec3) -> bevy_ecs::entity::Entity
 
 fn textured_material(world: &mut World) -> Material {
     let mut tex = world.resource_mut::<Assets<TextureData>>();
-    let diffuse = tex.add(checker([220, 90, 40, 255], [240, 230, 210, 255], ColorSpace::Srgb));
+    let diffuse = tex.add(checker(
+        [220, 90, 40, 255],
+        [240, 230, 210, 255],
+        ColorSpace::Srgb,
+    ));
     let specular = tex.add(TextureData::solid([200, 200, 200, 255], ColorSpace::Linear));
     let glow = tex.add(checker([0, 0, 0, 255], [0, 0, 60, 255], ColorSpace::Srgb));
     Material::from_textures(Some(diffuse), Some(specular), Some(glow))
@@ -283,7 +302,9 @@ fn capture(r: &mut Renderer, app: &mut App) -> RgbaImage {
 
 #[test]
 fn lit_textured_cube_matches_golden() -> Result<()> {
-    let Some(ctx) = gpu("lit_textured_cube_matches_golden") else { return Ok(()) };
+    let Some(ctx) = gpu("lit_textured_cube_matches_golden") else {
+        return Ok(());
+    };
     let mut r = renderer(&ctx);
     let mut app = cube_scene();
     let img = capture(&mut r, &mut app);
@@ -294,7 +315,9 @@ fn lit_textured_cube_matches_golden() -> Result<()> {
 
 #[test]
 fn each_debug_view_matches_golden() -> Result<()> {
-    let Some(ctx) = gpu("each_debug_view_matches_golden") else { return Ok(()) };
+    let Some(ctx) = gpu("each_debug_view_matches_golden") else {
+        return Ok(());
+    };
     let mut r = renderer(&ctx);
     let mut app = cube_scene();
     let mut failures = Vec::new();
@@ -310,9 +333,11 @@ fn each_debug_view_matches_golden() -> Result<()> {
     for i in 0..images.len() {
         for j in i + 1..images.len() {
             assert_ne!(
-                images[i], images[j],
+                images[i],
+                images[j],
                 "{} and {} render the same",
-                DebugView::ALL[i], DebugView::ALL[j]
+                DebugView::ALL[i],
+                DebugView::ALL[j]
             );
         }
     }
@@ -324,7 +349,9 @@ fn each_debug_view_matches_golden() -> Result<()> {
 
 #[test]
 fn thousand_instances_of_two_meshes_and_two_materials_take_four_draws() -> Result<()> {
-    let Some(ctx) = gpu("thousand_instances") else { return Ok(()) };
+    let Some(ctx) = gpu("thousand_instances") else {
+        return Ok(());
+    };
     let mut r = renderer(&ctx);
     let mut app = app();
     let world = app.world_mut();
@@ -353,14 +380,19 @@ fn thousand_instances_of_two_meshes_and_two_materials_take_four_draws() -> Resul
     let stats = *app.world().resource::<FrameStats>();
     assert_eq!(stats.instances, 1000);
     assert_eq!(stats.batches, 4, "2 meshes × 2 materials");
-    assert_eq!(stats.draw_calls, 4, "one instanced draw per (mesh, material)");
+    assert_eq!(
+        stats.draw_calls, 4,
+        "one instanced draw per (mesh, material)"
+    );
     assert_eq!(stats.triangles, 500 * 12 + 500 * 2);
     check_golden("instances_1000", &img)
 }
 
 #[test]
 fn mirrored_object_is_culled_like_its_mirror_image() -> Result<()> {
-    let Some(ctx) = gpu("mirrored_object") else { return Ok(()) };
+    let Some(ctx) = gpu("mirrored_object") else {
+        return Ok(());
+    };
     let mut r = renderer(&ctx);
     // Camera and light on the plane x = 0: mirroring the cube in x must mirror the picture.
     let scene = |scale_x: f32| {
@@ -400,14 +432,18 @@ fn mirrored_object_is_culled_like_its_mirror_image() -> Result<()> {
     let outside = W * H / 100;
     if differing as u32 > outside {
         mirrored.save(golden_dir().join("mirrored-actual.png"))?;
-        bail!("mirrored cube differs from the flipped picture in {differing} pixels (inside faces drawn?)");
+        bail!(
+            "mirrored cube differs from the flipped picture in {differing} pixels (inside faces drawn?)"
+        );
     }
     check_golden("mirrored", &mirrored)
 }
 
 #[test]
 fn cockpit_layer_is_drawn_in_front_of_a_wall_it_intersects() -> Result<()> {
-    let Some(ctx) = gpu("cockpit_layer") else { return Ok(()) };
+    let Some(ctx) = gpu("cockpit_layer") else {
+        return Ok(());
+    };
     let mut r = renderer(&ctx);
     let mut app = app();
     let world = app.world_mut();
@@ -431,7 +467,11 @@ fn cockpit_layer_is_drawn_in_front_of_a_wall_it_intersects() -> Result<()> {
     };
     // The wall at z = 2 cuts the cube (centre z = 2.35, nearest edge 1.67): as world geometry
     // only its nearest edge pokes through.
-    world.spawn((Mesh::new(quad_h), wall, Transform::from_xyz(0.0, 0.0, 2.0).with_scale(Vec3::splat(4.0))));
+    world.spawn((
+        Mesh::new(quad_h),
+        wall,
+        Transform::from_xyz(0.0, 0.0, 2.0).with_scale(Vec3::splat(4.0)),
+    ));
     let cam = camera_at(&mut app, Vec3::ZERO, Vec3::Z);
     let material = textured_material(app.world_mut());
     let cockpit = app
@@ -465,22 +505,37 @@ fn cockpit_layer_is_drawn_in_front_of_a_wall_it_intersects() -> Result<()> {
 
 fn srgb_to_linear(c: u8) -> f32 {
     let c = f32::from(c) / 255.0;
-    if c <= 0.04045 { c / 12.92 } else { ((c + 0.055) / 1.055).powf(2.4) }
+    if c <= 0.04045 {
+        c / 12.92
+    } else {
+        ((c + 0.055) / 1.055).powf(2.4)
+    }
 }
 
 fn linear_to_srgb(l: f32) -> f32 {
     let l = l.clamp(0.0, 1.0);
-    255.0 * if l <= 0.003_130_8 { l * 12.92 } else { 1.055 * l.powf(1.0 / 2.4) - 0.055 }
+    255.0
+        * if l <= 0.003_130_8 {
+            l * 12.92
+        } else {
+            1.055 * l.powf(1.0 / 2.4) - 0.055
+        }
 }
 
 #[test]
 fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
-    let Some(ctx) = gpu("phong_pixel_check") else { return Ok(()) };
+    let Some(ctx) = gpu("phong_pixel_check") else {
+        return Ok(());
+    };
     let mut r = renderer(&ctx);
     let mut app = app();
     let world = app.world_mut();
     let quad_h = world.resource_mut::<Assets<MeshData>>().add(quad());
-    let (d, s, g) = ([200u8, 120, 80, 255], [180u8, 150, 120, 255], [30u8, 60, 20, 255]);
+    let (d, s, g) = (
+        [200u8, 120, 80, 255],
+        [180u8, 150, 120, 255],
+        [30u8, 60, 20, 255],
+    );
     let material = {
         let mut t = world.resource_mut::<Assets<TextureData>>();
         Material {
@@ -502,7 +557,11 @@ fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
         color: light_color,
     });
     world.insert_resource(engine::render::AmbientLight { color: ambient });
-    world.spawn((Mesh::new(quad_h), material, Transform::from_xyz(0.0, 0.0, 2.0)));
+    world.spawn((
+        Mesh::new(quad_h),
+        material,
+        Transform::from_xyz(0.0, 0.0, 2.0),
+    ));
     let cam = camera_at(&mut app, Vec3::ZERO, Vec3::Z);
 
     let (px, py) = (W / 2, H / 2);
@@ -523,7 +582,13 @@ fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
     let dir = (far.truncate() / far.w - view.eye).normalize();
     let p = view.eye + dir * ((2.0 - view.eye.z) / dir.z);
 
-    let lin = |c: [u8; 4]| Vec3::new(srgb_to_linear(c[0]), srgb_to_linear(c[1]), srgb_to_linear(c[2]));
+    let lin = |c: [u8; 4]| {
+        Vec3::new(
+            srgb_to_linear(c[0]),
+            srgb_to_linear(c[1]),
+            srgb_to_linear(c[2]),
+        )
+    };
     let mat_d = lin(d);
     let mat_s = Vec3::new(f32::from(s[0]), f32::from(s[1]), f32::from(s[2])) / 255.0;
     let mat_g = lin(g);
@@ -536,7 +601,10 @@ fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
         material.c_s * mat_s * refl.dot(v).clamp(0.0, 1.0).powf(material.shininess) * light_color;
     let ambient_term = material.c_a * mat_d * ambient;
     let glow = material.c_g * mat_g;
-    assert!(specular.x > 0.02, "the setup must show a specular highlight, got {specular}");
+    assert!(
+        specular.x > 0.02,
+        "the setup must show a specular highlight, got {specular}"
+    );
 
     let mut report = Vec::new();
     for (view_kind, expected) in [
@@ -569,9 +637,13 @@ fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
 
 #[test]
 fn broken_shader_edit_keeps_the_last_good_pipeline_and_reports_line_and_column() -> Result<()> {
-    let Some(ctx) = gpu("hot_reload") else { return Ok(()) };
+    let Some(ctx) = gpu("hot_reload") else {
+        return Ok(());
+    };
     let dir = tempfile::tempdir()?;
-    let good = std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/phong.wgsl"))?;
+    let good = std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders/phong.wgsl"),
+    )?;
     std::fs::write(dir.path().join("phong.wgsl"), &good)?;
     let mut r = Renderer::new(
         &ctx,
@@ -596,13 +668,17 @@ fn broken_shader_edit_keeps_the_last_good_pipeline_and_reports_line_and_column()
     assert_eq!(errors.len(), 1, "{errors:?}");
     assert!(errors[0].file.ends_with("phong.wgsl"), "{}", errors[0]);
     assert!(
-        (errors[0].line == expected_line || errors[0].line == expected_line + 1) && errors[0].column > 0,
+        (errors[0].line == expected_line || errors[0].line == expected_line + 1)
+            && errors[0].column > 0,
         "error at line {expected_line}, got {}",
         errors[0]
     );
     let during = capture(&mut r, &mut app);
     assert_eq!(before, during, "the last good pipeline keeps drawing");
-    let status = app.world().resource::<engine::render::ShaderStatus>().clone();
+    let status = app
+        .world()
+        .resource::<engine::render::ShaderStatus>()
+        .clone();
     assert_eq!(status.errors, errors, "the game sees the error");
 
     let red = good.replace(
@@ -610,16 +686,31 @@ fn broken_shader_edit_keeps_the_last_good_pipeline_and_reports_line_and_column()
         "return vec4<f32>(1.0, 0.0, 0.0, 1.0);",
     );
     std::fs::write(dir.path().join("phong.wgsl"), red)?;
-    assert!(r.reload_shaders(), "a fixed shader is taken: {:?}", r.shader_errors());
+    assert!(
+        r.reload_shaders(),
+        "a fixed shader is taken: {:?}",
+        r.shader_errors()
+    );
     let after = capture(&mut r, &mut app);
-    assert_eq!(after.get_pixel(W / 2, H / 2)[0], 255, "the new shader draws");
-    assert!(app.world().resource::<engine::render::ShaderStatus>().errors.is_empty());
+    assert_eq!(
+        after.get_pixel(W / 2, H / 2)[0],
+        255,
+        "the new shader draws"
+    );
+    assert!(
+        app.world()
+            .resource::<engine::render::ShaderStatus>()
+            .errors
+            .is_empty()
+    );
     Ok(())
 }
 
 #[test]
 fn zero_and_oversized_targets_are_errors_not_panics() {
-    let Some(ctx) = gpu("bad_target_size") else { return };
+    let Some(ctx) = gpu("bad_target_size") else {
+        return;
+    };
     let mut r = renderer(&ctx);
     let mut app = cube_scene();
     app.update();
@@ -633,16 +724,28 @@ fn zero_and_oversized_targets_are_errors_not_panics() {
 }
 
 /// Spawns every submesh of an OBJ as children of `parent` (one entity per material slot).
-fn spawn_model(app: &mut App, obj: &Path, parent: bevy_ecs::entity::Entity, local: Transform) -> Result<()> {
+fn spawn_model(
+    app: &mut App,
+    obj: &Path,
+    parent: bevy_ecs::entity::Entity,
+    local: Transform,
+) -> Result<()> {
     use engine::assets::{ImportOptions, TextureRole, import_obj};
     let model = import_obj(obj, &ImportOptions::default())?;
     let world = app.world_mut();
-    let mesh = world.resource_mut::<Assets<MeshData>>().add(model.mesh.clone());
+    let mesh = world
+        .resource_mut::<Assets<MeshData>>()
+        .add(model.mesh.clone());
     let root = world.spawn((local, ChildOf(parent))).id();
     for (i, sub) in model.mesh.submeshes.iter().enumerate() {
-        let source = model.materials.get(sub.material).cloned().unwrap_or_default();
+        let source = model
+            .materials
+            .get(sub.material)
+            .cloned()
+            .unwrap_or_default();
         let mut textures = world.resource_mut::<Assets<TextureData>>();
-        let mut load = |p: &Option<PathBuf>, role| p.as_ref().map(|p| textures.load_texture(p, role, 4096).0);
+        let mut load =
+            |p: &Option<PathBuf>, role| p.as_ref().map(|p| textures.load_texture(p, role, 4096).0);
         let material = Material {
             shininess: source.shininess,
             ..Material::from_textures(
@@ -667,7 +770,9 @@ fn spawn_model(app: &mut App, obj: &Path, parent: bevy_ecs::entity::Entity, loca
 /// `docs/images/cockpit-render.png`.
 #[test]
 fn real_cockpit_renders_from_the_pilot_seat() -> Result<()> {
-    let Some(ctx) = gpu("real_cockpit") else { return Ok(()) };
+    let Some(ctx) = gpu("real_cockpit") else {
+        return Ok(());
+    };
     let mut r = renderer(&ctx);
     let mut app = app();
     let cam = camera_at(&mut app, Vec3::ZERO, Vec3::Z);
@@ -680,7 +785,11 @@ fn real_cockpit_renders_from_the_pilot_seat() -> Result<()> {
             .with_rotation(Quat::from_rotation_y(std::f32::consts::PI))
             .with_scale(Vec3::splat(0.05)),
     )?;
-    let (w, h) = if std::env::var("WRITE_COCKPIT_RENDER").is_ok() { (1280, 720) } else { (W, H) };
+    let (w, h) = if std::env::var("WRITE_COCKPIT_RENDER").is_ok() {
+        (1280, 720)
+    } else {
+        (W, H)
+    };
     let img = capture_app_frame(&mut r, &mut app, w, h)?;
     if std::env::var("WRITE_COCKPIT_RENDER").is_ok() {
         img.save(root.join("docs/images/cockpit-render.png"))?;
@@ -689,6 +798,106 @@ fn real_cockpit_renders_from_the_pilot_seat() -> Result<()> {
     let covered = img.pixels().filter(|p| *p != clear).count();
     let stats = *app.world().resource::<FrameStats>();
     assert!(stats.draw_calls >= 1 && stats.triangles > 100, "{stats:?}");
-    assert!(covered > (w * h / 4) as usize, "the cockpit must fill much of the view, covers {covered} pixels");
+    assert!(
+        covered > (w * h / 4) as usize,
+        "the cockpit must fill much of the view, covers {covered} pixels"
+    );
+    Ok(())
+}
+
+/// Issue item 12b: frame time at 1280×720 of 10,000 cubes, instanced against one draw call
+/// per entity, same adapter, same run. Ignored in normal runs; see docs/perf-render.md.
+/// Run: `cargo test -p engine-tests --test render_gpu --release -- --ignored --nocapture frame_time`
+#[test]
+#[ignore = "benchmark"]
+fn frame_time_instanced_vs_one_draw_per_entity() -> Result<()> {
+    let Some(ctx) = gpu("frame_time") else {
+        return Ok(());
+    };
+    let (w, h) = (1280u32, 720u32);
+    let target = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("bench target"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: engine::render::CAPTURE_FORMAT,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+        view_formats: &[],
+    });
+    let view = target.create_view(&Default::default());
+    let mut results = Vec::new();
+    for per_entity in [false, true] {
+        let mut r = Renderer::new(
+            &ctx,
+            RendererConfig {
+                no_hot_reload: true,
+                one_draw_per_instance: per_entity,
+                ..Default::default()
+            },
+        )?;
+        let mut app = app();
+        app.insert_resource(engine::camera::ViewportSize {
+            width: w,
+            height: h,
+        });
+        let world = app.world_mut();
+        let cube_h = world.resource_mut::<Assets<MeshData>>().add(cube());
+        let material = textured_material(world);
+        for i in 0..10_000 {
+            let (x, y, z) = ((i % 100) as f32, (i / 100 % 100) as f32, 0.0);
+            world.spawn((
+                Mesh::new(cube_h),
+                material,
+                Transform::from_xyz(x - 49.5, y - 49.5, 90.0 + z).with_scale(Vec3::splat(0.6)),
+            ));
+        }
+        camera_at(&mut app, Vec3::ZERO, Vec3::Z);
+        let mut times = Vec::new();
+        for frame in 0..12 {
+            app.update();
+            let start = std::time::Instant::now();
+            let mut encoder = ctx.device.create_command_encoder(&Default::default());
+            r.render(
+                app.world_mut(),
+                &engine::render::RenderTarget {
+                    view: &view,
+                    format: engine::render::CAPTURE_FORMAT,
+                    width: w,
+                    height: h,
+                },
+                &mut encoder,
+            )?;
+            ctx.queue.submit([encoder.finish()]);
+            ctx.device.poll(wgpu::PollType::wait_indefinitely())?;
+            if frame >= 2 {
+                times.push(start.elapsed());
+            }
+        }
+        times.sort();
+        let median = times[times.len() / 2];
+        let stats = *app.world().resource::<FrameStats>();
+        println!(
+            "{}: median frame {:.2} ms over {} frames, {} draw calls, adapter {}",
+            if per_entity {
+                "one draw per entity"
+            } else {
+                "instanced"
+            },
+            median.as_secs_f64() * 1e3,
+            times.len(),
+            stats.draw_calls,
+            ctx.adapter_name()
+        );
+        results.push(median);
+    }
+    println!(
+        "instanced is {:.2}x faster",
+        results[1].as_secs_f64() / results[0].as_secs_f64()
+    );
     Ok(())
 }

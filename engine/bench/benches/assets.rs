@@ -39,7 +39,13 @@ fn generate_obj(n: usize) -> String {
     }
     for y in 0..n {
         for x in 0..n {
-            writeln!(s, "vt {:.6} {:.6}", x as f32 / n as f32, y as f32 / n as f32).ok();
+            writeln!(
+                s,
+                "vt {:.6} {:.6}",
+                x as f32 / n as f32,
+                y as f32 / n as f32
+            )
+            .ok();
         }
     }
     for y in 0..n {

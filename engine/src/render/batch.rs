@@ -129,54 +129,44 @@ pub struct RenderBatches {
 #[derive(Debug, Default)]
 struct Groups {
     index: HashMap<BatchKey, usize, BuildHasherDefault<FxHasher>>,
-    entries: Vec<(BatchKey, Material, Vec<InstanceData>)>,
-}
-
-impl Groups {
-    #[inline]
-    fn slot(&mut self, key: BatchKey, material: &Material) -> usize {
-        if let Some(&i) = self.index.get(&key) {
-            return i;
-        }
-        let i = self.entries.len();
-        self.entries.push((key, *material, Vec::new()));
-        self.index.insert(key, i);
-        i
-    }
+    /// Key, material, instance count this frame, write cursor.
+    entries: Vec<(BatchKey, Material, u32, u32)>,
+    /// The group of each drawable in query order (`u32::MAX`: hidden).
+    slots: Vec<u32>,
+    /// The last key looked up and its group: neighbours in a table often share one.
+    last: Option<(BatchKey, u32)>,
 }
 
 impl RenderBatches {
-    /// Starts a frame: empties every group, keeping its capacity. Groups that stayed empty
-    /// for a frame are forgotten when they outnumber the live ones (no unbounded growth).
+    /// Starts a frame: zeroes every group's count, keeping the allocations. Groups that stayed
+    /// empty are forgotten when they outnumber the live ones (no unbounded growth).
     pub fn begin(&mut self, camera: Option<CameraView>) {
         self.camera = camera;
-        let live = self
-            .groups
-            .entries
-            .iter()
-            .filter(|(_, _, v)| !v.is_empty())
-            .count();
-        if self.groups.entries.len() > 64 && self.groups.entries.len() > 2 * live {
-            self.groups.entries.retain(|(_, _, v)| !v.is_empty());
-            self.groups.index.clear();
-            for (i, (k, _, _)) in self.groups.entries.iter().enumerate() {
-                self.groups.index.insert(*k, i);
+        let g = &mut self.groups;
+        let live = g.entries.iter().filter(|e| e.2 > 0).count();
+        if g.entries.len() > 64 && g.entries.len() > 2 * live {
+            g.entries.retain(|e| e.2 > 0);
+            g.index.clear();
+            for (i, e) in g.entries.iter().enumerate() {
+                g.index.insert(e.0, i);
             }
         }
-        for (_, _, v) in &mut self.groups.entries {
-            v.clear();
+        for e in &mut g.entries {
+            e.2 = 0;
         }
+        g.slots.clear();
+        g.last = None;
     }
 
-    /// Adds one visible entity.
+    /// Counts one drawable (`None`: hidden) into its group. Call in query order, then
+    /// [`Self::layout`], then [`Self::write`] in the same order.
     #[inline]
-    pub fn push(
-        &mut self,
-        mesh: &Mesh,
-        material: &Material,
-        global: &GlobalTransform,
-        layer: RenderLayer,
-    ) {
+    pub fn count(&mut self, item: Option<(&Mesh, &Material, &GlobalTransform, RenderLayer)>) {
+        let g = &mut self.groups;
+        let Some((mesh, material, global, layer)) = item else {
+            g.slots.push(u32::MAX);
+            return;
+        };
         let key = BatchKey {
             layer,
             mirrored: global.is_mirrored(),
@@ -184,31 +174,62 @@ impl RenderBatches {
             submesh: mesh.submesh,
             material: material.key(),
         };
-        let slot = self.groups.slot(key, material);
-        self.groups.entries[slot]
-            .2
-            .push(InstanceData::from_global(global));
+        let slot = match g.last {
+            Some((k, s)) if k == key => s,
+            _ => {
+                let s = match g.index.get(&key) {
+                    Some(&i) => i as u32,
+                    None => {
+                        let i = g.entries.len();
+                        g.entries.push((key, *material, 0, 0));
+                        g.index.insert(key, i);
+                        i as u32
+                    }
+                };
+                g.last = Some((key, s));
+                s
+            }
+        };
+        g.entries[slot as usize].2 += 1;
+        g.slots.push(slot);
     }
 
-    /// Ends a frame: packs the groups into [`Self::instances`] and [`Self::batches`], world
-    /// layer first.
-    pub fn finish(&mut self) {
+    /// Lays the groups out, world layer first: fills [`Self::batches`] and sizes
+    /// [`Self::instances`] (keeping its allocation).
+    pub fn layout(&mut self) {
         self.batches.clear();
-        self.instances.clear();
-        let total: usize = self.groups.entries.iter().map(|(_, _, v)| v.len()).sum();
-        self.instances.reserve(total);
+        let mut next = 0u32;
         for layer in [RenderLayer::World, RenderLayer::Cockpit] {
-            for (key, material, list) in &self.groups.entries {
-                if key.layer != layer || list.is_empty() {
+            for e in &mut self.groups.entries {
+                if e.0.layer != layer || e.2 == 0 {
                     continue;
                 }
-                let start = self.instances.len() as u32;
-                self.instances.extend_from_slice(list);
+                e.3 = next;
                 self.batches.push(Batch {
-                    key: *key,
-                    material: *material,
-                    instances: start..self.instances.len() as u32,
+                    key: e.0,
+                    material: e.1,
+                    instances: next..next + e.2,
                 });
+                next += e.2;
+            }
+        }
+        self.instances
+            .resize(next as usize, bytemuck::Zeroable::zeroed());
+    }
+
+    /// Writes the instance data of the drawables counted, in the same order, straight into
+    /// their place in [`Self::instances`].
+    #[inline]
+    pub fn write<'a>(&mut self, globals: impl Iterator<Item = &'a GlobalTransform>) {
+        let RenderBatches {
+            instances, groups, ..
+        } = self;
+        for (global, &slot) in globals.zip(&groups.slots) {
+            if let Some(e) = groups.entries.get_mut(slot as usize) {
+                if let Some(dst) = instances.get_mut(e.3 as usize) {
+                    *dst = InstanceData::from_global(global);
+                }
+                e.3 += 1;
             }
         }
     }
@@ -241,18 +262,19 @@ pub fn extract_render_batches(
 ) {
     let start = Instant::now();
     batches.begin(cameras.iter().next().copied());
+    // Two passes over the query: count into groups, then write each instance in place, so
+    // the instance data is written once, already contiguous per batch.
     for (mesh, material, global, visibility, cockpit) in &drawables {
-        if visibility == Some(&Visibility::Hidden) {
-            continue;
-        }
         let layer = if cockpit {
             RenderLayer::Cockpit
         } else {
             RenderLayer::World
         };
-        batches.push(mesh, material, global, layer);
+        let visible = visibility != Some(&Visibility::Hidden);
+        batches.count(visible.then_some((mesh, material, global, layer)));
     }
-    batches.finish();
+    batches.layout();
+    batches.write(drawables.iter().map(|(_, _, global, _, _)| global));
     stats.batches = batches.batches.len() as u32;
     stats.instances = batches.instances.len() as u32;
     stats.extract = start.elapsed();

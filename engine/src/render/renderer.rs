@@ -97,8 +97,11 @@ pub struct RendererConfig {
     pub shader_dir: Option<PathBuf>,
     /// MSAA sample count; `None`: 4 where supported, else 1.
     pub samples: Option<u32>,
-    /// Poll the shader files for changes while rendering (at most 4 times a second).
+    /// Turns off polling the shader files for changes (normally at most 4 times a second).
     pub no_hot_reload: bool,
+    /// Issue one draw call per instance instead of one per batch: the baseline of the
+    /// instancing benchmark, not for games.
+    pub one_draw_per_instance: bool,
 }
 
 #[derive(Debug)]
@@ -398,6 +401,7 @@ impl Renderer {
         let inputs = PassInputs {
             frame: &self.frame_bind_group,
             instances: self.instance_buffer.as_ref().filter(|_| count > 0),
+            one_draw_per_instance: self.config.one_draw_per_instance,
         };
         let targets = self
             .targets

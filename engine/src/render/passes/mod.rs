@@ -28,6 +28,8 @@ pub struct PassInputs<'a> {
     pub frame: &'a wgpu::BindGroup,
     /// Per-instance matrices; `None` when there are no instances (never bind an empty buffer).
     pub instances: Option<&'a wgpu::Buffer>,
+    /// Split every batch into one draw per instance (benchmark baseline).
+    pub one_draw_per_instance: bool,
 }
 
 /// The colour attachment: the MSAA texture resolving into the target, or the target itself.
@@ -64,8 +66,15 @@ pub(crate) fn draw(
         pass.set_bind_group(1, item.material, &[]);
         pass.set_vertex_buffer(0, item.mesh.vertex_buffer.slice(..));
         pass.set_index_buffer(item.mesh.index_buffer.slice(..), wgpu::IndexFormat::Uint32);
-        pass.draw_indexed(item.indices.clone(), 0, item.instances.clone());
-        calls += 1;
+        if inputs.one_draw_per_instance {
+            for i in item.instances.clone() {
+                pass.draw_indexed(item.indices.clone(), 0, i..i + 1);
+                calls += 1;
+            }
+        } else {
+            pass.draw_indexed(item.indices.clone(), 0, item.instances.clone());
+            calls += 1;
+        }
     }
     calls
 }
