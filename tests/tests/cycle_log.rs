@@ -30,7 +30,10 @@ fn a_cycle_logs_one_error_while_it_lasts() {
     let mut app = App::new();
     app.add_plugins(TransformPlugin);
     let a = app.world_mut().spawn(Transform::IDENTITY).id();
-    let b = app.world_mut().spawn((Transform::IDENTITY, ChildOf(a))).id();
+    let b = app
+        .world_mut()
+        .spawn((Transform::IDENTITY, ChildOf(a)))
+        .id();
     app.update();
     app.world_mut().entity_mut(a).insert(ChildOf(b));
     for _ in 0..10 {
@@ -49,7 +52,11 @@ fn a_cycle_logs_one_error_while_it_lasts() {
         .filter(|(level, msg)| *level == log::Level::Error && msg.contains("cycle"))
         .map(|(_, msg)| msg.clone())
         .collect();
-    assert_eq!(errors.len(), 1, "one error for one cycle over ten frames: {errors:#?}");
+    assert_eq!(
+        errors.len(),
+        1,
+        "one error for one cycle over ten frames: {errors:#?}"
+    );
     assert!(
         errors[0].contains(&a.to_string()),
         "the error names an entity of the cycle: {}",

@@ -5,43 +5,23 @@
 //! (CI), where it fails. `WGPU_BACKEND` defaults to Vulkan (lavapipe in CI). Golden references
 //! live in `tests/golden/`; `UPDATE_GOLDEN=1` rewrites them, a missing one fails.
 use anyhow::{Context as _, Result, bail};
-use bevy_ecs::{hierarchy::ChildOf, world::World};
+use bevy_ecs::hierarchy::ChildOf;
 use engine::app::App;
-use engine::assets::{Aabb, Assets, ColorSpace, MeshData, Submesh, TextureData, Vertex};
-use engine::camera::{Camera, CameraPlugin};
+use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
 use engine::render::{
-    CockpitLayer, DebugView, DirectionalLight, FrameStats, GpuContext, Material, Mesh,
-    RenderPlugin, Renderer, RendererConfig, capture_app_frame,
+    CockpitLayer, DebugView, DirectionalLight, FrameStats, GpuContext, Material, Mesh, Renderer,
+    RendererConfig, capture_app_frame,
 };
-use engine::transform::{Transform, TransformPlugin};
+use engine::transform::Transform;
+use engine_tests::{app, camera_at, cube, gpu, quad, sphere, textured_material};
 use glam::{Quat, Vec3, Vec4};
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
-use std::sync::OnceLock;
 
 const W: u32 = 256;
 const H: u32 = 192;
 
 // ---------------------------------------------------------------- GPU helper
-
-/// The shared GPU context, or `None` (after one printed skip line) when there is no adapter.
-/// With `ENGINE_REQUIRE_GPU=1` a missing adapter is a failure.
-fn gpu(test: &str) -> Option<GpuContext> {
-    static CTX: OnceLock<Result<GpuContext, String>> = OnceLock::new();
-    let ctx = CTX.get_or_init(|| {
-        GpuContext::headless_with_backends(wgpu::Backends::VULKAN).map_err(|e| e.to_string())
-    });
-    match ctx {
-        Ok(c) => Some(c.clone()),
-        Err(e) => {
-            if std::env::var("ENGINE_REQUIRE_GPU").is_ok_and(|v| v == "1") {
-                panic!("ENGINE_REQUIRE_GPU=1 but {e}");
-            }
-            println!("SKIP {test}: {e}");
-            None
-        }
-    }
-}
 
 fn renderer(ctx: &GpuContext) -> Renderer {
     Renderer::new(
@@ -124,145 +104,6 @@ fn check_golden(case: &str, actual: &RgbaImage) -> Result<()> {
 }
 
 // ---------------------------------------------------------------- scenes
-
-/// A unit cube (side 1, centred), 24 vertices, clockwise front faces as the engine expects.
-fn cube() -> MeshData {
-    let mut vertices = Vec::new();
-    let mut indices = Vec::new();
-    for n in [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z] {
-        let u = if n.y.abs() > 0.5 {
-            Vec3::X
-        } else {
-            Vec3::Y.cross(n)
-        };
-        let v = n.cross(u);
-        let base = vertices.len() as u32;
-        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            vertices.push(Vertex {
-                position: (0.5 * (n + a * u + b * v)).to_array(),
-                texcoord: [(a + 1.0) / 2.0, (1.0 - b) / 2.0],
-                normal: n.to_array(),
-                tangent: u.to_array(),
-            });
-        }
-        indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
-    }
-    mesh(vertices, indices)
-}
-
-/// A UV sphere of radius 0.5, clockwise front faces seen from outside.
-fn sphere() -> MeshData {
-    let (rings, segments) = (24u32, 48u32);
-    let mut vertices = Vec::new();
-    for r in 0..=rings {
-        let theta = std::f32::consts::PI * r as f32 / rings as f32;
-        for s in 0..=segments {
-            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-            let n = Vec3::new(
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                theta.sin() * phi.sin(),
-            );
-            vertices.push(Vertex {
-                position: (0.5 * n).to_array(),
-                texcoord: [s as f32 / segments as f32, r as f32 / rings as f32],
-                normal: n.to_array(),
-                tangent: Vec3::new(-phi.sin(), 0.0, phi.cos()).to_array(),
-            });
-        }
-    }
-    let mut indices = Vec::new();
-    let at = |r: u32, s: u32| r * (segments + 1) + s;
-    for r in 0..rings {
-        for s in 0..segments {
-            for tri in [
-                [at(r, s), at(r + 1, s), at(r + 1, s + 1)],
-                [at(r, s), at(r + 1, s + 1), at(r, s + 1)],
-            ] {
-                let p = tri.map(|i| Vec3::from(vertices[i as usize].position));
-                let n = (p[1] - p[0]).cross(p[2] - p[0]);
-                if n.length_squared() < 1e-12 {
-                    continue; // degenerate at the poles
-                }
-                // The engine's front faces: (p1 - p0) × (p2 - p0) points outwards.
-                if n.dot(p[0] + p[1] + p[2]) > 0.0 {
-                    indices.extend(tri);
-                } else {
-                    indices.extend([tri[0], tri[2], tri[1]]);
-                }
-            }
-        }
-    }
-    mesh(vertices, indices)
-}
-
-/// A square of side 2 in the XY plane facing -Z (towards a camera looking down +Z).
-fn quad() -> MeshData {
-    let n = -Vec3::Z;
-    let (u, v) = (Vec3::X, Vec3::Y);
-    let vertices = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
-        .map(|(a, b)| Vertex {
-            position: (a * u + b * v).to_array(),
-            texcoord: [(a + 1.0) / 2.0, (1.0 - b) / 2.0],
-            normal: n.to_array(),
-            tangent: u.to_array(),
-        })
-        .to_vec();
-    // Clockwise seen from -Z: (p1-p0)×(p2-p0) must point at the viewer (-Z).
-    mesh(vertices, vec![0, 2, 1, 0, 3, 2])
-}
-
-fn mesh(vertices: Vec<Vertex>, indices: Vec<u32>) -> MeshData {
-    let bounds = Aabb::from_positions(vertices.iter().map(|v| &v.position)).unwrap_or(Aabb {
-        min: [0.0; 3],
-        max: [0.0; 3],
-    });
-    let n = indices.len() as u32;
-    MeshData {
-        vertices,
-        indices,
-        bounds,
-        submeshes: vec![Submesh {
-            material: 0,
-            index_range: 0..n,
-        }],
-        material_names: vec![String::new()],
-    }
-}
-
-fn checker(a: [u8; 4], b: [u8; 4], cs: ColorSpace) -> TextureData {
-    let mut data = Vec::new();
-    for y in 0..8 {
-        for x in 0..8 {
-            data.extend(if (x + y) % 2 == 0 { a } else { b });
-        }
-    }
-    TextureData::from_rgba8(8, 8, data, cs).expect("8x8")
-}
-
-fn app() -> App {
-    let mut app = App::new();
-    app.add_plugins((TransformPlugin, CameraPlugin, RenderPlugin));
-    app
-}
-
-fn camera_at(app: &mut App, eye: Vec3, target: Vec3) -> bevy_ecs::entity::Entity {
-    let mut t = Transform::from_translation(eye);
-    t.look_to(target - eye, Vec3::Y);
-    app.world_mut().spawn((Camera::default(), t)).id()
-}
-
-fn textured_material(world: &mut World) -> Material {
-    let mut tex = world.resource_mut::<Assets<TextureData>>();
-    let diffuse = tex.add(checker(
-        [220, 90, 40, 255],
-        [240, 230, 210, 255],
-        ColorSpace::Srgb,
-    ));
-    let specular = tex.add(TextureData::solid([200, 200, 200, 255], ColorSpace::Linear));
-    let glow = tex.add(checker([0, 0, 0, 255], [0, 0, 60, 255], ColorSpace::Srgb));
-    Material::from_textures(Some(diffuse), Some(specular), Some(glow))
-}
 
 /// The lit textured cube scene: a cube turned to show three faces, seen from above-front.
 fn cube_scene() -> App {
@@ -801,103 +642,6 @@ fn real_cockpit_renders_from_the_pilot_seat() -> Result<()> {
     assert!(
         covered > (w * h / 4) as usize,
         "the cockpit must fill much of the view, covers {covered} pixels"
-    );
-    Ok(())
-}
-
-/// Issue item 12b: frame time at 1280×720 of 10,000 cubes, instanced against one draw call
-/// per entity, same adapter, same run. Ignored in normal runs; see docs/perf-render.md.
-/// Run: `cargo test -p engine-tests --test render_gpu --release -- --ignored --nocapture frame_time`
-#[test]
-#[ignore = "benchmark"]
-fn frame_time_instanced_vs_one_draw_per_entity() -> Result<()> {
-    let Some(ctx) = gpu("frame_time") else {
-        return Ok(());
-    };
-    let (w, h) = (1280u32, 720u32);
-    let target = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("bench target"),
-        size: wgpu::Extent3d {
-            width: w,
-            height: h,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: engine::render::CAPTURE_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let view = target.create_view(&Default::default());
-    let mut results = Vec::new();
-    for per_entity in [false, true] {
-        let mut r = Renderer::new(
-            &ctx,
-            RendererConfig {
-                no_hot_reload: true,
-                one_draw_per_instance: per_entity,
-                ..Default::default()
-            },
-        )?;
-        let mut app = app();
-        app.insert_resource(engine::camera::ViewportSize {
-            width: w,
-            height: h,
-        });
-        let world = app.world_mut();
-        let cube_h = world.resource_mut::<Assets<MeshData>>().add(cube());
-        let material = textured_material(world);
-        for i in 0..10_000 {
-            let (x, y, z) = ((i % 100) as f32, (i / 100 % 100) as f32, 0.0);
-            world.spawn((
-                Mesh::new(cube_h),
-                material,
-                Transform::from_xyz(x - 49.5, y - 49.5, 90.0 + z).with_scale(Vec3::splat(0.6)),
-            ));
-        }
-        camera_at(&mut app, Vec3::ZERO, Vec3::Z);
-        let mut times = Vec::new();
-        for frame in 0..12 {
-            app.update();
-            let start = std::time::Instant::now();
-            let mut encoder = ctx.device.create_command_encoder(&Default::default());
-            r.render(
-                app.world_mut(),
-                &engine::render::RenderTarget {
-                    view: &view,
-                    format: engine::render::CAPTURE_FORMAT,
-                    width: w,
-                    height: h,
-                },
-                &mut encoder,
-            )?;
-            ctx.queue.submit([encoder.finish()]);
-            ctx.device.poll(wgpu::PollType::wait_indefinitely())?;
-            if frame >= 2 {
-                times.push(start.elapsed());
-            }
-        }
-        times.sort();
-        let median = times[times.len() / 2];
-        let stats = *app.world().resource::<FrameStats>();
-        println!(
-            "{}: median frame {:.2} ms over {} frames, {} draw calls, adapter {}",
-            if per_entity {
-                "one draw per entity"
-            } else {
-                "instanced"
-            },
-            median.as_secs_f64() * 1e3,
-            times.len(),
-            stats.draw_calls,
-            ctx.adapter_name()
-        );
-        results.push(median);
-    }
-    println!(
-        "instanced is {:.2}x faster",
-        results[1].as_secs_f64() / results[0].as_secs_f64()
     );
     Ok(())
 }

@@ -1,0 +1,128 @@
+//! Headless frame time at 1280×720 of 10,000 cubes, instanced against one draw call per entity,
+//! on the same adapter in the same run (issue figure 12b). Needs a GPU adapter (lavapipe works).
+//!
+//! Run: `cargo bench -p engine-tests --bench frame_time`
+use criterion::{Criterion, criterion_group, criterion_main};
+use engine::assets::{Assets, MeshData};
+use engine::camera::ViewportSize;
+use engine::render::{
+    CAPTURE_FORMAT, FrameStats, GpuContext, Mesh, RenderTarget, Renderer, RendererConfig,
+};
+use engine::transform::Transform;
+use engine_tests::{app, camera_at, cube, gpu, textured_material};
+use glam::Vec3;
+use std::time::Duration;
+
+const W: u32 = 1280;
+const H: u32 = 720;
+
+struct Scene {
+    ctx: GpuContext,
+    renderer: Renderer,
+    app: engine::app::App,
+    view: wgpu::TextureView,
+}
+
+impl Scene {
+    fn new(ctx: &GpuContext, one_draw_per_instance: bool) -> Option<Self> {
+        let renderer = Renderer::new(
+            ctx,
+            RendererConfig {
+                no_hot_reload: true,
+                one_draw_per_instance,
+                ..Default::default()
+            },
+        )
+        .map_err(|e| eprintln!("renderer: {e}"))
+        .ok()?;
+        let target = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("frame_time target"),
+            size: wgpu::Extent3d {
+                width: W,
+                height: H,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: CAPTURE_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let view = target.create_view(&Default::default());
+        let mut app = app();
+        app.insert_resource(ViewportSize {
+            width: W,
+            height: H,
+        });
+        let world = app.world_mut();
+        let cube_mesh = world.resource_mut::<Assets<MeshData>>().add(cube());
+        let material = textured_material(world);
+        for i in 0..10_000 {
+            let (x, y) = ((i % 100) as f32, (i / 100) as f32);
+            world.spawn((
+                Mesh::new(cube_mesh),
+                material,
+                Transform::from_xyz(x - 49.5, y - 49.5, 90.0).with_scale(Vec3::splat(0.6)),
+            ));
+        }
+        camera_at(&mut app, Vec3::ZERO, Vec3::Z);
+        Some(Self {
+            ctx: ctx.clone(),
+            renderer,
+            app,
+            view,
+        })
+    }
+
+    /// One frame: update, record, submit, wait for the GPU.
+    fn frame(&mut self) -> FrameStats {
+        self.app.update();
+        let mut encoder = self
+            .ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("frame_time encoder"),
+            });
+        let target = RenderTarget {
+            view: &self.view,
+            format: CAPTURE_FORMAT,
+            width: W,
+            height: H,
+        };
+        if let Err(e) = self
+            .renderer
+            .render(self.app.world_mut(), &target, &mut encoder)
+        {
+            eprintln!("render: {e}");
+        }
+        self.ctx.queue.submit([encoder.finish()]);
+        if let Err(e) = self.ctx.device.poll(wgpu::PollType::wait_indefinitely()) {
+            eprintln!("poll: {e}");
+        }
+        *self.app.world().resource::<FrameStats>()
+    }
+}
+
+fn frame_time(c: &mut Criterion) {
+    let Some(ctx) = gpu("frame_time") else {
+        return;
+    };
+    eprintln!("adapter: {}", ctx.adapter_name());
+    let mut group = c.benchmark_group("frame_1280x720_10000_cubes");
+    group.sample_size(10);
+    group.warm_up_time(Duration::from_secs(2));
+    group.measurement_time(Duration::from_secs(8));
+    for (name, per_entity) in [("instanced", false), ("one_draw_per_entity", true)] {
+        let Some(mut scene) = Scene::new(&ctx, per_entity) else {
+            return;
+        };
+        let stats = scene.frame();
+        eprintln!("{name}: {} draw calls", stats.draw_calls);
+        group.bench_function(name, |b| b.iter(|| scene.frame()));
+    }
+    group.finish();
+}
+
+criterion_group!(benches, frame_time);
+criterion_main!(benches);
