@@ -9,10 +9,11 @@
 use bevy_ecs::prelude::*;
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use engine::assets::{Aabb, Assets, MeshData};
+use engine::camera::{Camera, CameraView};
 use engine::render::{
     FrameStats, InstanceData, Material, Mesh, RenderBatches, extract_render_batches,
 };
-use engine::transform::GlobalTransform;
+use engine::transform::{GlobalTransform, Transform};
 use glam::{Quat, Vec3};
 use std::hint::black_box;
 
@@ -42,8 +43,8 @@ fn scene() -> (World, Schedule, Vec<GlobalTransform>) {
                 vertices: vec![],
                 indices: vec![],
                 bounds: Aabb {
-                    min: [0.0; 3],
-                    max: [0.0; 3],
+                    min: [-0.5; 3],
+                    max: [0.5; 3],
                 },
                 submeshes: vec![],
                 material_names: vec![],
@@ -67,6 +68,19 @@ fn scene() -> (World, Schedule, Vec<GlobalTransform>) {
         ));
         by_group[group].push(g);
     }
+    world.insert_resource(assets);
+    // A camera that sees the whole grid, so every instance passes the frustum test.
+    let camera = Camera::default();
+    let eye = Transform::from_xyz(50.0, 50.0, -150.0);
+    let view_from_world = eye.to_matrix().inverse();
+    world.spawn((
+        camera,
+        CameraView {
+            clip_from_world: camera.clip_from_view() * view_from_world,
+            view_from_world,
+            ..CameraView::default()
+        },
+    ));
     world.init_resource::<RenderBatches>();
     world.init_resource::<FrameStats>();
     let mut schedule = Schedule::default();

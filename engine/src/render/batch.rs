@@ -4,10 +4,11 @@
 //! benchmarked without the `render` feature.
 use super::components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
 use super::resources::FrameStats;
-use crate::assets::{Handle, MeshData};
+use crate::assets::{Aabb, Assets, Handle, MeshData};
 use crate::camera::{Camera, CameraView};
 use crate::transform::GlobalTransform;
 use bevy_ecs::prelude::*;
+use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::Range;
@@ -235,6 +236,76 @@ impl RenderBatches {
     }
 }
 
+/// The six planes of a view frustum, for culling bounding spheres.
+#[derive(Debug, Clone, Copy)]
+pub struct Frustum {
+    /// Unit plane normals and offsets: a point `p` is inside when `normal · p + d ≥ 0` for
+    /// every plane.
+    normals: [glam::Vec3A; 6],
+    offsets: [f32; 6],
+}
+
+impl Frustum {
+    /// The planes of a left-handed, depth 0..1 projection × view matrix (Gribb–Hartmann).
+    pub fn from_clip_from_world(m: Mat4) -> Self {
+        let (r0, r1, r2, r3) = (m.row(0), m.row(1), m.row(2), m.row(3));
+        let planes = [r3 + r0, r3 - r0, r3 + r1, r3 - r1, r2, r3 - r2].map(|p| {
+            let length = p.truncate().length();
+            if length > 0.0 && length.is_finite() {
+                p / length
+            } else {
+                Vec4::new(0.0, 0.0, 0.0, 1.0) // degenerate: culls nothing
+            }
+        });
+        Self {
+            normals: planes.map(|p| p.truncate().into()),
+            offsets: planes.map(|p| p.w),
+        }
+    }
+
+    /// Whether a mesh with the `local` bounding sphere, placed by `global`, may be in view.
+    /// Conservative: never culls something visible.
+    #[inline]
+    pub fn intersects_sphere(&self, local: BoundingSphere, global: &GlobalTransform) -> bool {
+        let affine = global.affine();
+        let centre = affine.transform_point3a(local.centre);
+        let m = affine.matrix3;
+        let scale_squared = m
+            .x_axis
+            .length_squared()
+            .max(m.y_axis.length_squared())
+            .max(m.z_axis.length_squared());
+        let radius = local.radius * scale_squared.sqrt();
+        if !(radius.is_finite() && centre.is_finite()) {
+            return true;
+        }
+        self.normals
+            .iter()
+            .zip(&self.offsets)
+            .all(|(n, d)| n.dot(centre) + d >= -radius)
+    }
+}
+
+/// A sphere around a mesh's bounds, in the mesh's own space.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct BoundingSphere {
+    /// Centre of the bounds.
+    pub centre: glam::Vec3A,
+    /// Half the diagonal of the bounds.
+    pub radius: f32,
+}
+
+impl BoundingSphere {
+    /// The sphere through the corners of `bounds`.
+    pub fn of(bounds: &Aabb) -> Self {
+        let (min, max) = (Vec3::from(bounds.min), Vec3::from(bounds.max));
+        Self {
+            centre: ((min + max) * 0.5).into(),
+            radius: (max - min).length() * 0.5,
+        }
+    }
+}
+
 /// The drawable entities extraction reads.
 pub type DrawableQuery<'w, 's> = Query<
     'w,
@@ -258,10 +329,15 @@ pub fn extract_render_batches(
     mut batches: ResMut<RenderBatches>,
     mut stats: ResMut<FrameStats>,
     cameras: Query<&CameraView, With<Camera>>,
+    meshes: Option<Res<Assets<MeshData>>>,
     drawables: DrawableQuery,
 ) {
     let start = Instant::now();
-    batches.begin(cameras.iter().next().copied());
+    let camera = cameras.iter().next().copied();
+    batches.begin(camera);
+    let frustum = camera.map(|view| Frustum::from_clip_from_world(view.clip_from_world));
+    // Neighbours in a table usually share a mesh: remember the last one's bounding sphere.
+    let mut last_sphere: Option<(Handle<MeshData>, Option<BoundingSphere>)> = None;
     // Two passes over the query: count into groups, then write each instance in place, so
     // the instance data is written once, already contiguous per batch.
     for (mesh, material, global, visibility, cockpit) in &drawables {
@@ -270,7 +346,23 @@ pub fn extract_render_batches(
         } else {
             RenderLayer::World
         };
-        let visible = visibility != Some(&Visibility::Hidden);
+        // The cockpit layer rides with the camera: never culled.
+        let in_view = cockpit
+            || frustum.as_ref().is_none_or(|frustum| {
+                let sphere = match last_sphere {
+                    Some((handle, sphere)) if handle == mesh.mesh => sphere,
+                    _ => {
+                        let sphere = meshes
+                            .as_deref()
+                            .and_then(|m| m.get(mesh.mesh))
+                            .map(|data| BoundingSphere::of(&data.bounds));
+                        last_sphere = Some((mesh.mesh, sphere));
+                        sphere
+                    }
+                };
+                sphere.is_none_or(|sphere| frustum.intersects_sphere(sphere, global))
+            });
+        let visible = in_view && visibility != Some(&Visibility::Hidden);
         batches.count(visible.then_some((mesh, material, global, layer)));
     }
     batches.layout();
@@ -285,7 +377,7 @@ mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use crate::assets::Assets;
-    use glam::{Mat4, Vec3};
+    use crate::transform::Transform;
 
     fn mesh_handles(n: usize) -> Vec<Handle<MeshData>> {
         let mut assets = Assets::<MeshData>::default();
@@ -309,6 +401,52 @@ mod tests {
         world.init_resource::<RenderBatches>();
         world.init_resource::<FrameStats>();
         world.run_system_cached(extract_render_batches).unwrap();
+    }
+
+    #[test]
+    fn entities_outside_the_view_are_culled_but_never_the_cockpit_layer() {
+        let mut world = World::new();
+        let mut assets = Assets::<MeshData>::default();
+        let cube = assets.add(MeshData {
+            vertices: vec![],
+            indices: vec![],
+            bounds: Aabb {
+                min: [-0.5; 3],
+                max: [0.5; 3],
+            },
+            submeshes: vec![],
+            material_names: vec![],
+        });
+        world.insert_resource(assets);
+        let camera = crate::camera::Camera::default();
+        let clip_from_view = camera.clip_from_view();
+        world.spawn((
+            camera,
+            CameraView {
+                clip_from_view,
+                clip_from_world: clip_from_view,
+                ..CameraView::default()
+            },
+        ));
+        let at = |x: f32, y: f32, z: f32| GlobalTransform::from(Transform::from_xyz(x, y, z));
+        let material = Material::default();
+        world.spawn((Mesh::new(cube), material, at(0.0, 0.0, 10.0))); // ahead
+        world.spawn((Mesh::new(cube), material, at(0.0, 0.0, -10.0))); // behind
+        world.spawn((Mesh::new(cube), material, at(100.0, 0.0, 10.0))); // far right
+        world.spawn((Mesh::new(cube), material, at(0.0, 0.0, 1e5))); // past far
+        // The right edge of the view is at x = 10·tan(30°)·16/9 ≈ 10.26 at this depth, and the
+        // cube's bounding sphere has a radius of ≈ 0.87; the side plane leans ≈ 46°, so a centre
+        // 2.2 past the edge is ≈ 1.6 away from the plane.
+        world.spawn((Mesh::new(cube), material, at(10.6, 0.0, 10.0))); // partly in
+        world.spawn((Mesh::new(cube), material, at(12.5, 0.0, 10.0))); // out
+        world.spawn((Mesh::new(cube), material, at(0.0, 0.0, -10.0), CockpitLayer));
+        run(&mut world);
+        let batches = world.resource::<RenderBatches>();
+        assert_eq!(
+            batches.instances.len(),
+            3,
+            "ahead, the partly visible one and the cockpit-layer one are drawn"
+        );
     }
 
     #[test]
