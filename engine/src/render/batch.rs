@@ -125,6 +125,8 @@ pub struct RenderBatches {
     /// The camera the frame is seen from (the first [`Camera`]); `None`: nothing is drawn.
     pub camera: Option<CameraView>,
     groups: Groups,
+    /// Per mesh handle index: its bounding sphere this frame (`Some(None)`: no such mesh).
+    spheres: Vec<Option<Option<BoundingSphere>>>,
 }
 
 #[derive(Debug, Default)]
@@ -134,8 +136,29 @@ struct Groups {
     entries: Vec<(BatchKey, Material, u32, u32)>,
     /// The group of each drawable in query order (`u32::MAX`: hidden).
     slots: Vec<u32>,
-    /// The last key looked up and its group: neighbours in a table often share one.
-    last: Option<(BatchKey, u32)>,
+    /// Recently looked-up keys and their groups, direct-mapped by a cheap hash of the mesh
+    /// and material: neighbours in a table, and entities interleaved over a few groups, hit
+    /// here instead of hashing the whole key.
+    recent: [Option<(BatchKey, u32)>; RECENT_KEYS],
+}
+
+/// Size of [`Groups::recent`] (a power of two).
+const RECENT_KEYS: usize = 32;
+
+impl BatchKey {
+    #[inline]
+    fn recent_slot(&self) -> usize {
+        let m = &self.material.0;
+        let h = self.mesh.index().wrapping_mul(0x9E37_79B9)
+            ^ m[0].wrapping_mul(0x85EB_CA6B)
+            ^ m[3].rotate_left(7)
+            ^ m[4].rotate_left(13)
+            ^ m[7].rotate_left(19)
+            ^ u32::from(self.mirrored) << 3
+            ^ (self.layer as u32) << 4
+            ^ self.submesh.map_or(0, |s| s.wrapping_mul(0xC2B2_AE35));
+        (h ^ (h >> 16)) as usize & (RECENT_KEYS - 1)
+    }
 }
 
 impl RenderBatches {
@@ -156,7 +179,8 @@ impl RenderBatches {
             e.2 = 0;
         }
         g.slots.clear();
-        g.last = None;
+        // Group indices may have moved (retain above): forget them.
+        g.recent = [None; RECENT_KEYS];
     }
 
     /// Counts one drawable (`None`: hidden) into its group. Call in query order, then
@@ -175,7 +199,8 @@ impl RenderBatches {
             submesh: mesh.submesh,
             material: material.key(),
         };
-        let slot = match g.last {
+        let recent = key.recent_slot();
+        let slot = match g.recent[recent] {
             Some((k, s)) if k == key => s,
             _ => {
                 let s = match g.index.get(&key) {
@@ -187,7 +212,7 @@ impl RenderBatches {
                         i as u32
                     }
                 };
-                g.last = Some((key, s));
+                g.recent[recent] = Some((key, s));
                 s
             }
         };
@@ -336,8 +361,9 @@ pub fn extract_render_batches(
     let camera = cameras.iter().next().copied();
     batches.begin(camera);
     let frustum = camera.map(|view| Frustum::from_clip_from_world(view.clip_from_world));
-    // Neighbours in a table usually share a mesh: remember the last one's bounding sphere.
-    let mut last_sphere: Option<(Handle<MeshData>, Option<BoundingSphere>)> = None;
+    // Each mesh's bounding sphere, worked out once per frame.
+    let mut spheres = std::mem::take(&mut batches.spheres);
+    spheres.clear();
     // Two passes over the query: count into groups, then write each instance in place, so
     // the instance data is written once, already contiguous per batch.
     for (mesh, material, global, visibility, cockpit) in &drawables {
@@ -349,22 +375,22 @@ pub fn extract_render_batches(
         // The cockpit layer rides with the camera: never culled.
         let in_view = cockpit
             || frustum.as_ref().is_none_or(|frustum| {
-                let sphere = match last_sphere {
-                    Some((handle, sphere)) if handle == mesh.mesh => sphere,
-                    _ => {
-                        let sphere = meshes
-                            .as_deref()
-                            .and_then(|m| m.get(mesh.mesh))
-                            .map(|data| BoundingSphere::of(&data.bounds));
-                        last_sphere = Some((mesh.mesh, sphere));
-                        sphere
-                    }
-                };
+                let index = mesh.mesh.index() as usize;
+                if index >= spheres.len() {
+                    spheres.resize(index + 1, None);
+                }
+                let sphere = *spheres[index].get_or_insert_with(|| {
+                    meshes
+                        .as_deref()
+                        .and_then(|m| m.get(mesh.mesh))
+                        .map(|data| BoundingSphere::of(&data.bounds))
+                });
                 sphere.is_none_or(|sphere| frustum.intersects_sphere(sphere, global))
             });
         let visible = in_view && visibility != Some(&Visibility::Hidden);
         batches.count(visible.then_some((mesh, material, global, layer)));
     }
+    batches.spheres = spheres;
     batches.layout();
     batches.write(drawables.iter().map(|(_, _, global, _, _)| global));
     stats.batches = batches.batches.len() as u32;
