@@ -2,6 +2,7 @@
 pub mod app;
 pub mod assets;
 pub mod camera;
+pub mod flight;
 pub mod input;
 #[cfg(feature = "render")]
 pub mod render;
