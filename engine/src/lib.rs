@@ -4,7 +4,6 @@ pub mod assets;
 pub mod camera;
 pub mod flight;
 pub mod input;
-#[cfg(feature = "render")]
 pub mod render;
 pub mod transform;
 #[cfg(feature = "window")]
