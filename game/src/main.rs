@@ -1,65 +1,83 @@
-//! The cockpit demo.
+//! The cockpit demo: fly a first-person spaceship among asteroids, a station and a planet.
 //!
-//! Until the renderer and window layer land, this runs the engine's frame headless: the player
-//! camera flies forward for a second at a fixed 1/60 s step with the cockpit attached as its
-//! child, and the world positions of both are printed each quarter second.
-use anyhow::Result;
-use bevy_ecs::{hierarchy::ChildOf, prelude::*};
+//! `game [--scene FILE] [--headless] [--frames N] [--size WxH] [--screenshot PATH]
+//! [--input FILE] [--debug-view NAME] [--stats]`. Exit 0 on success, 1 with an `error:` line for
+//! a bad file, a missing display or GPU, 2 for usage errors (clap).
+mod cli;
+mod controls;
+mod headless;
+mod panel;
+mod scene;
+mod script;
+mod stats;
+mod windowed;
+
+use anyhow::{Context as _, Result};
+use clap::Parser;
 use engine::{
-    app::{App, Time, Update},
-    camera::{Camera, CameraPlugin},
+    app::{App, Time},
+    camera::CameraPlugin,
+    flight::FlightPlugin,
     input::InputPlugin,
-    transform::{GlobalTransform, Transform, TransformPlugin},
+    render::{DebugView, RenderPlugin},
+    transform::TransformPlugin,
 };
-use glam::{Quat, Vec3};
-use std::{f32::consts::PI, time::Duration};
+use std::{path::Path, process::ExitCode, time::Duration};
 
-#[derive(Component)]
-struct Player;
-
-#[derive(Component)]
-struct Cockpit;
-
-fn fly(time: Res<Time>, mut players: Query<&mut Transform, With<Player>>) {
-    for mut t in &mut players {
-        let forward = t.forward();
-        t.translation += forward * 10.0 * time.delta_secs();
-        t.rotate_y(0.2 * time.delta_secs());
+fn main() -> ExitCode {
+    env_logger::Builder::from_env(env_logger::Env::default().default_filter_or("warn")).init();
+    let cli = cli::Cli::parse();
+    match run(&cli) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            ExitCode::FAILURE
+        }
     }
 }
 
-fn main() -> Result<()> {
-    env_logger::init();
-    let mut app = App::new();
-    app.add_plugins((InputPlugin, TransformPlugin, CameraPlugin))
-        .insert_resource(Time::fixed(Duration::from_secs_f64(1.0 / 60.0)))
-        .add_systems(Update, fly);
-    let camera = app
-        .world_mut()
-        .spawn((
-            Player,
-            Camera::default(),
-            Transform::from_xyz(0.0, 2.0, -10.0),
-        ))
-        .id();
-    app.world_mut().spawn((
-        Cockpit,
-        ChildOf(camera),
-        Transform::from_xyz(0.0, -0.8, 2.1)
-            .with_rotation(Quat::from_rotation_y(PI))
-            .with_scale(Vec3::splat(0.05)),
-    ));
-    for frame in 1..=60 {
-        app.update();
-        if frame % 15 == 0 {
-            let world = app.world_mut();
-            let mut q = world.query_filtered::<&GlobalTransform, With<Cockpit>>();
-            let cockpit = q.iter(world).next().map(GlobalTransform::translation);
-            let eye = world
-                .get::<GlobalTransform>(camera)
-                .map(GlobalTransform::translation);
-            println!("frame {frame:2}: eye {eye:?}, cockpit origin {cockpit:?}");
+fn run(cli: &cli::Cli) -> Result<()> {
+    let mut app = build_app(cli.debug_view.unwrap_or_default());
+    scene::load_scene(app.world_mut(), &cli.scene)?;
+    let script = cli
+        .input
+        .as_deref()
+        .map(script::InputScript::load)
+        .transpose()?;
+    if cli.headless {
+        app.insert_resource(Time::fixed(Duration::from_secs_f64(1.0 / 60.0)));
+        if let Some(line) = headless::run(cli, app, script)? {
+            println!("{line}");
         }
+        Ok(())
+    } else {
+        windowed::run(cli, app, script)
     }
+}
+
+/// The engine plugins and the game's, in frame order.
+pub fn build_app(debug_view: DebugView) -> App {
+    let mut app = App::new();
+    app.add_plugins((
+        InputPlugin,
+        FlightPlugin,
+        TransformPlugin,
+        CameraPlugin,
+        RenderPlugin,
+        controls::ControlsPlugin,
+    ));
+    app.insert_resource(debug_view);
+    app
+}
+
+/// Writes `image` as a PNG at `path` through a temporary file, so a failed write never leaves
+/// half a file behind.
+pub fn save_png(path: &Path, image: &image::RgbaImage) -> Result<()> {
+    let tmp = path.with_extension("png.tmp");
+    image
+        .save_with_format(&tmp, image::ImageFormat::Png)
+        .with_context(|| format!("{}: cannot write the screenshot", path.display()))?;
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("{}: cannot write the screenshot", path.display()))?;
     Ok(())
 }

@@ -1,0 +1,344 @@
+//! The scene file format (RON), as serde types. See the README's "Scene files" section.
+use serde::Deserialize;
+use std::path::{Path, PathBuf};
+
+/// A whole scene file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct SceneFile {
+    /// The player camera.
+    #[serde(default)]
+    pub camera: CameraDesc,
+    /// The directional light.
+    #[serde(default)]
+    pub sun: SunDesc,
+    /// Ambient light colour (linear RGB).
+    #[serde(default = "default_ambient")]
+    pub ambient: [f32; 3],
+    /// Background colour (linear RGB).
+    #[serde(default = "default_clear")]
+    pub clear_color: [f32; 3],
+    /// Named entities.
+    #[serde(default)]
+    pub entities: Vec<EntityDesc>,
+    /// Many unnamed copies of a few meshes, placed at random in a spherical shell.
+    #[serde(default)]
+    pub scatter: Vec<ScatterDesc>,
+}
+
+fn default_ambient() -> [f32; 3] {
+    [1.0, 1.0, 1.0]
+}
+
+fn default_clear() -> [f32; 3] {
+    [0.004, 0.005, 0.012]
+}
+
+/// The player camera: where it starts and how it flies.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct CameraDesc {
+    /// Start position.
+    pub position: [f32; 3],
+    /// Start heading about +Y, degrees; positive turns right.
+    pub yaw_degrees: f32,
+    /// Start pitch, degrees; positive looks down.
+    pub pitch_degrees: f32,
+    /// Vertical field of view, degrees.
+    pub fov_y_degrees: f32,
+    /// Near clip plane.
+    pub near: f32,
+    /// Far clip plane.
+    pub far: f32,
+    /// Cruise speed, units per second.
+    pub speed: f32,
+    /// Speed multiplier while Shift is held.
+    pub boost: f32,
+}
+
+impl Default for CameraDesc {
+    fn default() -> Self {
+        Self {
+            position: [0.0; 3],
+            yaw_degrees: 0.0,
+            pitch_degrees: 0.0,
+            fov_y_degrees: 60.0,
+            near: 0.05,
+            far: 5000.0,
+            speed: 20.0,
+            boost: 5.0,
+        }
+    }
+}
+
+/// The sun: a directional light given by where it is in the sky.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct SunDesc {
+    /// Compass direction towards the sun, degrees: 0 is +Z, 90 is +X.
+    pub azimuth_degrees: f32,
+    /// Height above the horizon, degrees: 90 is straight up.
+    pub elevation_degrees: f32,
+    /// Linear colour.
+    pub color: [f32; 3],
+}
+
+impl Default for SunDesc {
+    fn default() -> Self {
+        Self {
+            azimuth_degrees: 30.0,
+            elevation_degrees: 40.0,
+            color: [1.0, 1.0, 1.0],
+        }
+    }
+}
+
+/// Which pass draws an entity.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Deserialize)]
+pub enum Layer {
+    /// The world.
+    #[default]
+    World,
+    /// The view model (cockpit): drawn after the world with its own depth, never clipped by it.
+    Cockpit,
+}
+
+/// A named entity.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EntityDesc {
+    /// Unique name; other entities use it as `parent`.
+    pub name: String,
+    /// `.obj` or `.t3d`, relative to the scene file.
+    pub mesh: String,
+    /// Textures and Phong constants.
+    #[serde(default)]
+    pub material: MaterialDesc,
+    /// Placement relative to the parent (or the world).
+    #[serde(default)]
+    pub transform: TransformDesc,
+    /// Another entity's name, or `"camera"` for the player camera.
+    #[serde(default)]
+    pub parent: Option<String>,
+    /// World or cockpit pass.
+    #[serde(default)]
+    pub layer: Layer,
+}
+
+/// The seed's Phong material. Textures not given come from the mesh's MTL file.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct MaterialDesc {
+    /// Diffuse texture (sRGB), relative to the scene file.
+    pub diffuse: Option<String>,
+    /// Specular texture (linear).
+    pub specular: Option<String>,
+    /// Glow texture (sRGB).
+    pub glow: Option<String>,
+    /// Diffuse weight.
+    pub c_d: f32,
+    /// Specular weight.
+    pub c_s: f32,
+    /// Ambient weight.
+    pub c_a: f32,
+    /// Glow weight.
+    pub c_g: f32,
+    /// Specular exponent; `None` takes the MTL's `Ns`.
+    pub s: Option<f32>,
+}
+
+impl Default for MaterialDesc {
+    /// The seed's example weights: 0.5, 0.4, 0.1, 0.5.
+    fn default() -> Self {
+        Self {
+            diffuse: None,
+            specular: None,
+            glow: None,
+            c_d: 0.5,
+            c_s: 0.4,
+            c_a: 0.1,
+            c_g: 0.5,
+            s: None,
+        }
+    }
+}
+
+/// Translation, rotation (degrees) and scale. The matrix is `T · R · S`; the rotation is yaw
+/// about +Y, then pitch about X, then roll about Z: `rotation: (pitch, yaw, roll)`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct TransformDesc {
+    /// Position relative to the parent.
+    pub translation: [f32; 3],
+    /// Degrees about X, Y and Z.
+    pub rotation: [f32; 3],
+    /// Scale along X, Y and Z.
+    pub scale: [f32; 3],
+}
+
+impl Default for TransformDesc {
+    fn default() -> Self {
+        Self {
+            translation: [0.0; 3],
+            rotation: [0.0; 3],
+            scale: [1.0; 3],
+        }
+    }
+}
+
+/// `count` copies of `meshes` (taken in turn) at seeded random positions between `radius.0`
+/// and `radius.1` from `center`, random orientations and scales between `scale.0` and
+/// `scale.1`.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct ScatterDesc {
+    /// A name for errors and the panel.
+    pub name: String,
+    /// Meshes, used in turn.
+    pub meshes: Vec<String>,
+    /// Shared material.
+    #[serde(default)]
+    pub material: MaterialDesc,
+    /// How many entities.
+    pub count: u32,
+    /// Random seed: the same seed gives the same placement.
+    #[serde(default)]
+    pub seed: u64,
+    /// Centre of the shell.
+    #[serde(default)]
+    pub center: [f32; 3],
+    /// Inner and outer radius.
+    pub radius: (f32, f32),
+    /// Smallest and largest uniform scale.
+    #[serde(default = "unit_range")]
+    pub scale: (f32, f32),
+    /// Squash of the shell along Y (1 is a sphere, 0.2 a flat belt).
+    #[serde(default = "one")]
+    pub flatten_y: f32,
+}
+
+fn unit_range() -> (f32, f32) {
+    (1.0, 1.0)
+}
+
+fn one() -> f32 {
+    1.0
+}
+
+/// A scene file that could not be read or makes no sense.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The file could not be read.
+    #[error("{}: cannot read the scene: {source}", path.display())]
+    Io {
+        /// The scene file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// RON syntax or a field of the wrong type.
+    #[error("{}:{line}:{column}: {message}", path.display())]
+    Parse {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What ron said.
+        message: String,
+    },
+    /// Parsed, but wrong: a missing mesh, an unknown parent, a bad number.
+    #[error("{}:{line}: {message}", path.display())]
+    Invalid {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line of the entity concerned (best effort: where its name first appears).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+}
+
+impl SceneFile {
+    /// Parses scene text; `path` names the file in errors.
+    pub fn parse(path: &Path, text: &str) -> Result<Self, SceneError> {
+        ron::Options::default()
+            .from_str::<SceneFile>(text)
+            .map_err(|e| SceneError::Parse {
+                path: path.to_path_buf(),
+                line: e.span.start.line.max(1),
+                column: e.span.start.col.max(1),
+                message: e.code.to_string(),
+            })
+    }
+
+    /// Reads and parses the scene at `path`.
+    pub fn load(path: &Path) -> Result<(Self, String), SceneError> {
+        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+            path: path.to_path_buf(),
+            source,
+        })?;
+        Ok((Self::parse(path, &text)?, text))
+    }
+}
+
+/// The 1-based line where `needle` first appears in `text`, or 1.
+pub fn line_of(text: &str, needle: &str) -> usize {
+    text.find(needle)
+        .map_or(1, |at| text[..at].matches('\n').count() + 1)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_minimal_scene_parses_with_defaults_and_integers_as_floats() {
+        let text = r#"(
+            entities: [
+                (name: "rock", mesh: "rock.obj", transform: (translation: (1, 2, 3), scale: (2, 2, 2))),
+            ],
+        )"#;
+        let scene = SceneFile::parse(Path::new("s.ron"), text);
+        let scene = scene.map_err(|e| e.to_string());
+        let rock = scene.as_ref().ok().and_then(|s| s.entities.first());
+        assert_eq!(
+            rock.map(|r| r.transform.translation),
+            Some([1.0, 2.0, 3.0]),
+            "{scene:?}"
+        );
+        assert_eq!(
+            rock.map(|r| r.material.c_d),
+            Some(0.5),
+            "the seed's c_d by default"
+        );
+        assert_eq!(rock.map(|r| r.layer), Some(Layer::World));
+    }
+
+    #[test]
+    fn syntax_and_type_errors_name_file_line_and_column() {
+        let text = "(\n  entities: [\n    (name: \"a\", mesh: 3),\n  ],\n)";
+        let err = SceneFile::parse(Path::new("dir/bad.ron"), text)
+            .map(|_| ())
+            .map_err(|e| e.to_string());
+        assert!(
+            err.as_ref().is_err_and(|e| e.starts_with("dir/bad.ron:3:")),
+            "{err:?}"
+        );
+        let unknown = SceneFile::parse(Path::new("x.ron"), "(\n\n  camra: (),\n)");
+        let unknown = unknown.map(|_| ()).map_err(|e| e.to_string());
+        assert!(
+            unknown
+                .as_ref()
+                .is_err_and(|e| e.starts_with("x.ron:3:") && e.contains("camra")),
+            "a misspelt field is an error on its line: {unknown:?}"
+        );
+    }
+
+    #[test]
+    fn line_of_finds_the_first_mention() {
+        assert_eq!(line_of("a\nb\n\"x\"", "\"x\""), 3);
+        assert_eq!(line_of("a", "zzz"), 1);
+    }
+}
