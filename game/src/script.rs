@@ -36,12 +36,12 @@ pub struct ScriptEvent {
 #[derive(Debug, thiserror::Error)]
 pub enum ScriptError {
     /// The file could not be read.
-    #[error("{}: cannot read the input script: {source}", path.display())]
+    #[error("{}: cannot read the input script: {reason}", path.display())]
     Io {
         /// The script.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// A line does not parse.
     #[error("{}:{line}: {message}", path.display())]
@@ -65,9 +65,9 @@ pub struct InputScript {
 impl InputScript {
     /// Reads and parses the script at `path`.
     pub fn load(path: &Path) -> Result<Self, ScriptError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScriptError::Io {
+        let text = std::fs::read_to_string(path).map_err(|reason| ScriptError::Io {
             path: path.to_path_buf(),
-            source,
+            reason,
         })?;
         Self::parse(path, &text)
     }

@@ -51,6 +51,13 @@ struct Overlay {
     pixels_per_point: f32,
 }
 
+impl Drop for Overlay {
+    fn drop(&mut self) {
+        // Deltas of a frame that was never drawn (closing, minimised): nothing left to apply.
+        self.textures.clear();
+    }
+}
+
 struct Game {
     scene: PathBuf,
     frames: Option<u64>,
@@ -242,6 +249,9 @@ impl WindowHooks for Game {
         for id in &textures.free {
             overlay.renderer.free_texture(id);
         }
+        // Handled: egui panics when an unapplied delta is dropped.
+        let mut textures = textures;
+        textures.clear();
     }
 
     fn after_frame(&mut self, app: &mut App, cx: WindowContext<'_>) -> bool {

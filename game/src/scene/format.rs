@@ -229,12 +229,12 @@ fn one() -> f32 {
 #[derive(Debug, thiserror::Error)]
 pub enum SceneError {
     /// The file could not be read.
-    #[error("{}: cannot read the scene: {source}", path.display())]
+    #[error("{}: cannot read the scene: {reason}", path.display())]
     Io {
         /// The scene file.
         path: PathBuf,
         /// Why.
-        source: std::io::Error,
+        reason: std::io::Error,
     },
     /// RON syntax or a field of the wrong type.
     #[error("{}:{line}:{column}: {message}", path.display())]
@@ -264,6 +264,7 @@ impl SceneFile {
     /// Parses scene text; `path` names the file in errors.
     pub fn parse(path: &Path, text: &str) -> Result<Self, SceneError> {
         ron::Options::default()
+            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
             .from_str::<SceneFile>(text)
             .map_err(|e| SceneError::Parse {
                 path: path.to_path_buf(),
@@ -275,9 +276,9 @@ impl SceneFile {
 
     /// Reads and parses the scene at `path`.
     pub fn load(path: &Path) -> Result<(Self, String), SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SceneError::Io {
+        let text = std::fs::read_to_string(path).map_err(|reason| SceneError::Io {
             path: path.to_path_buf(),
-            source,
+            reason,
         })?;
         Ok((Self::parse(path, &text)?, text))
     }
