@@ -26,10 +26,10 @@ pub fn key_direction(keys: &ButtonInput<KeyCode>) -> Vec3 {
 /// split of a time span into steps gives the same result: two steps of 1/30 s land where four
 /// steps of 1/60 s land. With `k = 0` the velocity never changes.
 pub fn integrate(position: Vec3, velocity: Vec3, target: Vec3, k: f32, dt: f32) -> (Vec3, Vec3) {
-    if !(dt > 0.0) || !dt.is_finite() {
+    if !dt.is_finite() || dt <= 0.0 {
         return (position, velocity);
     }
-    if !(k > 0.0) || !k.is_finite() {
+    if !k.is_finite() || k <= 0.0 {
         return (position + velocity * dt, velocity);
     }
     let gap = velocity - target;
