@@ -2,6 +2,7 @@
 pub mod app;
 pub mod assets;
 pub mod camera;
+pub mod flight;
 pub mod input;
 pub mod render;
 pub mod transform;
