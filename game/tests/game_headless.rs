@@ -264,7 +264,7 @@ fn bad_scene_and_input_files_exit_1_naming_the_file_and_line() {
 }
 
 #[test]
-fn stats_prints_one_json_line_and_the_stress_scene_has_10000_entities() {
+fn stats_prints_one_json_line_and_the_stress_scene_is_culled_and_batched() {
     let run = game(&[
         "--headless",
         "--size",
@@ -293,9 +293,11 @@ fn stats_prints_one_json_line_and_the_stress_scene_has_10000_entities() {
         lines[0]
     );
     let v: serde_json::Value = serde_json::from_str(lines[0]).unwrap();
+    // 10,000 asteroids surround the camera: the frustum keeps only those in view.
+    let instances = v["instances"].as_u64().unwrap();
     assert!(
-        v["instances"].as_u64().unwrap() >= 10_000,
-        "10,000 asteroids and the cockpit: {v}"
+        (500..10_000).contains(&instances),
+        "of 10,000 asteroids and the cockpit, only those in view are drawn: {v}"
     );
     assert!(
         v["draw_calls"].as_u64().unwrap() <= 20,
