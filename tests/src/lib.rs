@@ -166,3 +166,47 @@ pub fn textured_material(world: &mut World) -> Material {
     let glow = tex.add(checker([0, 0, 0, 255], [0, 0, 60, 255], ColorSpace::Srgb));
     Material::from_textures(Some(diffuse), Some(specular), Some(glow))
 }
+
+/// A process-wide logger that keeps every record, for tests that check what was logged. Each
+/// test binary that uses it installs it once, with [`capture_logs`].
+#[derive(Debug)]
+pub struct LogCapture {
+    records: std::sync::Mutex<Vec<(log::Level, String)>>,
+}
+
+static LOG_CAPTURE: LogCapture = LogCapture {
+    records: std::sync::Mutex::new(Vec::new()),
+};
+
+impl log::Log for LogCapture {
+    fn enabled(&self, _: &log::Metadata) -> bool {
+        true
+    }
+    fn log(&self, record: &log::Record) {
+        if let Ok(mut records) = self.records.lock() {
+            records.push((record.level(), record.args().to_string()));
+        }
+    }
+    fn flush(&self) {}
+}
+
+/// Installs the capturing logger at `level` (panics if another logger is installed).
+pub fn capture_logs(level: log::LevelFilter) {
+    log::set_logger(&LOG_CAPTURE).expect("no other logger in this test binary");
+    log::set_max_level(level);
+}
+
+/// The messages logged so far at `level` that contain `needle`.
+pub fn logged(level: log::Level, needle: &str) -> Vec<String> {
+    LOG_CAPTURE
+        .records
+        .lock()
+        .map(|records| {
+            records
+                .iter()
+                .filter(|(l, msg)| *l == level && msg.contains(needle))
+                .map(|(_, msg)| msg.clone())
+                .collect()
+        })
+        .unwrap_or_default()
+}

@@ -5,28 +5,11 @@ use engine::{
     app::App,
     transform::{Transform, TransformPlugin},
 };
-use std::sync::Mutex;
-
-static RECORDS: Mutex<Vec<(log::Level, String)>> = Mutex::new(Vec::new());
-
-struct Capture;
-
-impl log::Log for Capture {
-    fn enabled(&self, _: &log::Metadata) -> bool {
-        true
-    }
-    fn log(&self, record: &log::Record) {
-        if let Ok(mut records) = RECORDS.lock() {
-            records.push((record.level(), record.args().to_string()));
-        }
-    }
-    fn flush(&self) {}
-}
+use engine_tests::{capture_logs, logged};
 
 #[test]
 fn a_cycle_logs_one_error_while_it_lasts() {
-    log::set_logger(&Capture).expect("the only logger in this binary");
-    log::set_max_level(log::LevelFilter::Trace);
+    capture_logs(log::LevelFilter::Trace);
     let mut app = App::new();
     app.add_plugins(TransformPlugin);
     let a = app.world_mut().spawn(Transform::IDENTITY).id();
@@ -45,13 +28,7 @@ fn a_cycle_logs_one_error_while_it_lasts() {
             .x += 1.0;
         app.update();
     }
-    let errors: Vec<String> = RECORDS
-        .lock()
-        .expect("logger lock")
-        .iter()
-        .filter(|(level, msg)| *level == log::Level::Error && msg.contains("cycle"))
-        .map(|(_, msg)| msg.clone())
-        .collect();
+    let errors = logged(log::Level::Error, "cycle");
     assert_eq!(
         errors.len(),
         1,

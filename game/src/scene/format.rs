@@ -148,16 +148,17 @@ pub struct MaterialDesc {
 }
 
 impl Default for MaterialDesc {
-    /// The seed's example weights: 0.5, 0.4, 0.1, 0.5.
+    /// The engine's defaults: the seed's example weights 0.5, 0.4, 0.1, 0.5.
     fn default() -> Self {
+        let engine = engine::render::Material::default();
         Self {
             diffuse: None,
             specular: None,
             glow: None,
-            c_d: 0.5,
-            c_s: 0.4,
-            c_a: 0.1,
-            c_g: 0.5,
+            c_d: engine.c_d,
+            c_s: engine.c_s,
+            c_a: engine.c_a,
+            c_g: engine.c_g,
             s: None,
         }
     }
