@@ -24,12 +24,13 @@ struct Scene {
 }
 
 impl Scene {
-    fn new(ctx: &GpuContext, one_draw_per_instance: bool) -> Option<Self> {
+    fn new(ctx: &GpuContext, one_draw_per_instance: bool, samples: u32) -> Option<Self> {
         let renderer = Renderer::new(
             ctx,
             RendererConfig {
                 no_hot_reload: true,
                 one_draw_per_instance,
+                samples: Some(samples),
                 ..Default::default()
             },
         )
@@ -109,19 +110,23 @@ fn frame_time(c: &mut Criterion) {
         return;
     };
     eprintln!("adapter: {}", ctx.adapter_name());
-    let mut group = c.benchmark_group("frame_1280x720_10000_cubes");
-    group.sample_size(10);
-    group.warm_up_time(Duration::from_secs(2));
-    group.measurement_time(Duration::from_secs(8));
-    for (name, per_entity) in [("instanced", false), ("one_draw_per_entity", true)] {
-        let Some(mut scene) = Scene::new(&ctx, per_entity) else {
-            return;
-        };
-        let stats = scene.frame();
-        eprintln!("{name}: {} draw calls", stats.draw_calls);
-        group.bench_function(name, |b| b.iter(|| scene.frame()));
+    // With the renderer's default 4× MSAA, and without: a CPU rasteriser spends most of a frame
+    // on multisampled fill and resolve, which hides what the draw calls cost.
+    for samples in [4, 1] {
+        let mut group = c.benchmark_group(format!("frame_1280x720_10000_cubes_msaa{samples}"));
+        group.sample_size(10);
+        group.warm_up_time(Duration::from_secs(2));
+        group.measurement_time(Duration::from_secs(8));
+        for (name, per_entity) in [("instanced", false), ("one_draw_per_entity", true)] {
+            let Some(mut scene) = Scene::new(&ctx, per_entity, samples) else {
+                return;
+            };
+            let stats = scene.frame();
+            eprintln!("{name}, msaa {samples}: {} draw calls", stats.draw_calls);
+            group.bench_function(name, |b| b.iter(|| scene.frame()));
+        }
+        group.finish();
     }
-    group.finish();
 }
 
 criterion_group!(benches, frame_time);
