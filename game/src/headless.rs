@@ -4,10 +4,7 @@ use anyhow::{Context as _, Result};
 use engine::{
     app::App,
     camera::ViewportSize,
-    render::{
-        CAPTURE_FORMAT, FrameStats, GpuContext, RenderTarget, Renderer, RendererConfig,
-        capture_world,
-    },
+    render::{FrameStats, GpuContext, OffscreenTarget, Renderer, RendererConfig, capture_world},
 };
 use std::time::Instant;
 
@@ -26,21 +23,8 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
     )
     .context("cannot start the renderer")?;
     app.insert_resource(ViewportSize { width, height });
-    let target = ctx.device.create_texture(&wgpu::TextureDescriptor {
-        label: Some("headless target"),
-        size: wgpu::Extent3d {
-            width,
-            height,
-            depth_or_array_layers: 1,
-        },
-        mip_level_count: 1,
-        sample_count: 1,
-        dimension: wgpu::TextureDimension::D2,
-        format: CAPTURE_FORMAT,
-        usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-        view_formats: &[],
-    });
-    let view = target.create_view(&wgpu::TextureViewDescriptor::default());
+    let target = OffscreenTarget::new(&renderer, width, height)
+        .context("cannot create the offscreen target")?;
     let mut times = FrameTimes::default();
     let mut last_image = None;
     for frame in 0..frames {
@@ -56,27 +40,9 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
                     .context("rendering the last frame failed")?,
             );
         } else {
-            let mut encoder = ctx
-                .device
-                .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                    label: Some("headless frame"),
-                });
-            renderer
-                .render(
-                    app.world_mut(),
-                    &RenderTarget {
-                        view: &view,
-                        format: CAPTURE_FORMAT,
-                        width,
-                        height,
-                    },
-                    &mut encoder,
-                )
+            target
+                .render_and_wait(&mut renderer, app.world_mut())
                 .context("rendering failed")?;
-            ctx.queue.submit([encoder.finish()]);
-            ctx.device
-                .poll(wgpu::PollType::wait_indefinitely())
-                .map_err(|e| anyhow::anyhow!("waiting for the GPU failed: {e}"))?;
         }
         times.push(start.elapsed());
     }

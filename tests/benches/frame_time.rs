@@ -5,9 +5,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use engine::assets::{Assets, MeshData};
 use engine::camera::ViewportSize;
-use engine::render::{
-    CAPTURE_FORMAT, FrameStats, GpuContext, Mesh, RenderTarget, Renderer, RendererConfig,
-};
+use engine::render::{FrameStats, GpuContext, Mesh, OffscreenTarget, Renderer, RendererConfig};
 use engine::transform::Transform;
 use engine_tests::{app, camera_at, cube, gpu, textured_material};
 use glam::Vec3;
@@ -17,10 +15,9 @@ const W: u32 = 1280;
 const H: u32 = 720;
 
 struct Scene {
-    ctx: GpuContext,
     renderer: Renderer,
     app: engine::app::App,
-    view: wgpu::TextureView,
+    target: OffscreenTarget,
 }
 
 impl Scene {
@@ -36,21 +33,9 @@ impl Scene {
         )
         .map_err(|e| eprintln!("renderer: {e}"))
         .ok()?;
-        let target = ctx.device.create_texture(&wgpu::TextureDescriptor {
-            label: Some("frame_time target"),
-            size: wgpu::Extent3d {
-                width: W,
-                height: H,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: CAPTURE_FORMAT,
-            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
-            view_formats: &[],
-        });
-        let view = target.create_view(&Default::default());
+        let target = OffscreenTarget::new(&renderer, W, H)
+            .map_err(|e| eprintln!("target: {e}"))
+            .ok()?;
         let mut app = app();
         app.insert_resource(ViewportSize {
             width: W,
@@ -69,37 +54,20 @@ impl Scene {
         }
         camera_at(&mut app, Vec3::ZERO, Vec3::Z);
         Some(Self {
-            ctx: ctx.clone(),
             renderer,
             app,
-            view,
+            target,
         })
     }
 
     /// One frame: update, record, submit, wait for the GPU.
     fn frame(&mut self) -> FrameStats {
         self.app.update();
-        let mut encoder = self
-            .ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("frame_time encoder"),
-            });
-        let target = RenderTarget {
-            view: &self.view,
-            format: CAPTURE_FORMAT,
-            width: W,
-            height: H,
-        };
         if let Err(e) = self
-            .renderer
-            .render(self.app.world_mut(), &target, &mut encoder)
+            .target
+            .render_and_wait(&mut self.renderer, self.app.world_mut())
         {
             eprintln!("render: {e}");
-        }
-        self.ctx.queue.submit([encoder.finish()]);
-        if let Err(e) = self.ctx.device.poll(wgpu::PollType::wait_indefinitely()) {
-            eprintln!("poll: {e}");
         }
         *self.app.world().resource::<FrameStats>()
     }

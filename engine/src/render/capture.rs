@@ -24,6 +24,82 @@ pub fn capture_app_frame(
     capture_world(renderer, app.world_mut(), width, height)
 }
 
+/// An offscreen colour target in [`CAPTURE_FORMAT`], for rendering frames nobody reads back
+/// (headless runs, benchmarks); [`capture_world`] is the one that reads pixels.
+#[derive(Debug)]
+pub struct OffscreenTarget {
+    view: wgpu::TextureView,
+    width: u32,
+    height: u32,
+}
+
+impl OffscreenTarget {
+    /// A `width × height` target; sizes of zero or over the device's limit are errors.
+    pub fn new(renderer: &Renderer, width: u32, height: u32) -> Result<Self, RenderError> {
+        let ctx = renderer.context();
+        let max = ctx.max_texture_dimension();
+        if width == 0 || height == 0 || width > max || height > max {
+            return Err(RenderError::BadTargetSize { width, height, max });
+        }
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("offscreen target"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: CAPTURE_FORMAT,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT,
+            view_formats: &[],
+        });
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("offscreen target view"),
+            ..Default::default()
+        });
+        Ok(Self {
+            view,
+            width,
+            height,
+        })
+    }
+
+    /// Renders what the last `Render` schedule extracted from `world`, submits it and waits
+    /// for the GPU to finish, so the time taken is the frame's.
+    pub fn render_and_wait(
+        &self,
+        renderer: &mut Renderer,
+        world: &mut World,
+    ) -> Result<(), RenderError> {
+        let ctx = renderer.context().clone();
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("offscreen frame"),
+            });
+        renderer.render(
+            world,
+            &RenderTarget {
+                view: &self.view,
+                format: CAPTURE_FORMAT,
+                width: self.width,
+                height: self.height,
+            },
+            &mut encoder,
+        )?;
+        ctx.queue.submit([encoder.finish()]);
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|e| RenderError::Readback(e.to_string()))?;
+        if ctx.is_lost() {
+            return Err(RenderError::DeviceLost);
+        }
+        Ok(())
+    }
+}
+
 /// Renders what the last `Render` schedule extracted from `world` into a `width × height`
 /// offscreen texture and reads it back (rows unpadded, top row first).
 pub fn capture_world(

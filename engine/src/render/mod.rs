@@ -41,7 +41,7 @@ pub use resources::{
 };
 
 #[cfg(feature = "render")]
-pub use capture::{CAPTURE_FORMAT, capture_app_frame, capture_world};
+pub use capture::{CAPTURE_FORMAT, OffscreenTarget, capture_app_frame, capture_world};
 #[cfg(feature = "render")]
 pub use context::GpuContext;
 #[cfg(feature = "render")]
