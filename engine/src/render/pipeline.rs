@@ -22,32 +22,27 @@ pub const INSTANCE_ATTRIBUTES: [wgpu::VertexAttribute; 7] = wgpu::vertex_attr_ar
 
 /// Parses and validates WGSL with naga, on the CPU. Errors carry file, line and column.
 pub fn validate_wgsl(file: &str, source: &str) -> Result<naga::Module, ShaderError> {
-    let module = naga::front::wgsl::parse_str(source).map_err(|e| {
-        let (line, column) = e
-            .location(source)
-            .map_or((0, 0), |l| (l.line_number, l.line_position));
+    let error = |location: Option<naga::SourceLocation>, message: String| {
+        let (line, column) = location.map_or((0, 0), |l| (l.line_number, l.line_position));
         ShaderError {
             file: file.to_owned(),
             line,
             column,
-            message: e.message().to_owned(),
+            message,
         }
-    })?;
+    };
+    let module = naga::front::wgsl::parse_str(source)
+        .map_err(|e| error(e.location(source), e.message().to_owned()))?;
     naga::valid::Validator::new(
         naga::valid::ValidationFlags::all(),
         naga::valid::Capabilities::all(),
     )
     .validate(&module)
     .map_err(|e| {
-        let (line, column) = e
-            .location(source)
-            .map_or((0, 0), |l| (l.line_number, l.line_position));
-        ShaderError {
-            file: file.to_owned(),
-            line,
-            column,
-            message: e.emit_to_string(source).trim().to_owned(),
-        }
+        error(
+            e.location(source),
+            e.emit_to_string(source).trim().to_owned(),
+        )
     })?;
     Ok(module)
 }
