@@ -388,6 +388,9 @@ fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
             c_a: 0.1,
             c_g: 0.5,
             shininess: 20.0,
+            diffuse_color: glam::Vec3::ONE,
+            specular_color: glam::Vec3::ONE,
+            glow_color: glam::Vec3::ONE,
         }
     };
     let light = Vec3::new(0.0, 0.5, -1.0).normalize();

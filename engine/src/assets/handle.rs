@@ -12,8 +12,8 @@ use bevy_ecs::resource::Resource;
 use super::error::TextureError;
 use super::texture::{TextureData, TextureRole, load_texture};
 
-/// A typed index into an [`Assets<T>`]. Copy it freely; it stays valid as long as the
-/// `Assets<T>` it came from (assets are never removed).
+/// A typed index into an [`Assets<T>`]. Copy it freely. Indices are never reused: after
+/// [`Assets::remove`] a handle simply finds nothing.
 pub struct Handle<T> {
     index: u32,
     _marker: PhantomData<fn() -> T>,
@@ -49,18 +49,30 @@ impl<T> fmt::Debug for Handle<T> {
     }
 }
 
-/// The store of every loaded `T`, a bevy_ecs resource. Written by loading code (startup systems
-/// or tools), read by the renderer when it uploads and draws.
+/// One stored asset: the value (absent once removed), how many times it was replaced, and the
+/// file it came from.
+struct Slot<T> {
+    asset: Option<T>,
+    generation: u32,
+    source: Option<(PathBuf, u32)>,
+}
+
+/// The store of every loaded `T`, a bevy_ecs resource. Written by loading code (startup systems,
+/// tools, hot reload), read by the renderer when it uploads and draws.
+///
+/// Each asset has a **generation** that [`Assets::replace`] bumps: GPU caches keyed by handle
+/// compare it to know when to upload again. Removed assets leave an empty slot, so handles are
+/// never reused for another asset.
 #[derive(Resource)]
 pub struct Assets<T: Send + Sync + 'static> {
-    items: Vec<T>,
+    slots: Vec<Slot<T>>,
     by_key: HashMap<(PathBuf, u32), Handle<T>>,
 }
 
 impl<T: Send + Sync + 'static> Default for Assets<T> {
     fn default() -> Self {
         Assets {
-            items: Vec::new(),
+            slots: Vec::new(),
             by_key: HashMap::new(),
         }
     }
@@ -70,7 +82,7 @@ impl<T: Send + Sync + 'static> fmt::Debug for Assets<T> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         f.debug_struct("Assets")
             .field("type", &std::any::type_name::<T>())
-            .field("len", &self.items.len())
+            .field("len", &self.len())
             .finish()
     }
 }
@@ -85,27 +97,89 @@ fn key_path(path: &Path) -> PathBuf {
 impl<T: Send + Sync + 'static> Assets<T> {
     /// Adds an asset that has no file.
     pub fn add(&mut self, asset: T) -> Handle<T> {
-        let index = u32::try_from(self.items.len()).unwrap_or(u32::MAX);
-        self.items.push(asset);
+        let index = u32::try_from(self.slots.len()).unwrap_or(u32::MAX);
+        self.slots.push(Slot {
+            asset: Some(asset),
+            generation: 0,
+            source: None,
+        });
         Handle {
             index,
             _marker: PhantomData,
         }
     }
 
-    /// The asset behind a handle.
+    /// The asset behind a handle; `None` once removed.
     pub fn get(&self, handle: Handle<T>) -> Option<&T> {
-        self.items.get(handle.index as usize)
+        self.slots
+            .get(handle.index as usize)
+            .and_then(|s| s.asset.as_ref())
     }
 
-    /// Number of stored assets.
+    /// The asset behind a handle, to change in place. Changing it this way does **not** bump the
+    /// generation; use [`Assets::replace`] for a change the GPU must see.
+    pub fn get_mut(&mut self, handle: Handle<T>) -> Option<&mut T> {
+        self.slots
+            .get_mut(handle.index as usize)
+            .and_then(|s| s.asset.as_mut())
+    }
+
+    /// Swaps in a new value for an existing asset and bumps its generation, so every holder of
+    /// the handle sees the new value and GPU caches upload it again. Returns the old value, or
+    /// `None` (and stores nothing) when the handle is not in this store or was removed.
+    pub fn replace(&mut self, handle: Handle<T>, asset: T) -> Option<T> {
+        let slot = self.slots.get_mut(handle.index as usize)?;
+        let old = slot.asset.as_mut().map(|old| std::mem::replace(old, asset))?;
+        slot.generation = slot.generation.wrapping_add(1);
+        Some(old)
+    }
+
+    /// How many times the asset was replaced; `None` for an unknown or removed handle.
+    pub fn generation(&self, handle: Handle<T>) -> Option<u32> {
+        self.slots
+            .get(handle.index as usize)
+            .filter(|s| s.asset.is_some())
+            .map(|s| s.generation)
+    }
+
+    /// Removes an asset and forgets its file, so a later load of the same path reads it again.
+    pub fn remove(&mut self, handle: Handle<T>) -> Option<T> {
+        let slot = self.slots.get_mut(handle.index as usize)?;
+        if let Some(key) = slot.source.take() {
+            self.by_key.remove(&key);
+        }
+        slot.asset.take()
+    }
+
+    /// The file an asset was loaded from (its canonical path), if any.
+    pub fn path(&self, handle: Handle<T>) -> Option<&Path> {
+        self.slots
+            .get(handle.index as usize)
+            .filter(|s| s.asset.is_some())
+            .and_then(|s| s.source.as_ref())
+            .map(|(p, _)| p.as_path())
+    }
+
+    /// Every stored asset with its handle.
+    pub fn iter(&self) -> impl Iterator<Item = (Handle<T>, &T)> {
+        self.slots.iter().enumerate().filter_map(|(i, s)| {
+            let asset = s.asset.as_ref()?;
+            let handle = Handle {
+                index: u32::try_from(i).ok()?,
+                _marker: PhantomData,
+            };
+            Some((handle, asset))
+        })
+    }
+
+    /// Number of stored (not removed) assets.
     pub fn len(&self) -> usize {
-        self.items.len()
+        self.slots.iter().filter(|s| s.asset.is_some()).count()
     }
 
-    /// Whether the store is empty.
+    /// Whether the store holds no asset.
     pub fn is_empty(&self) -> bool {
-        self.items.is_empty()
+        self.len() == 0
     }
 
     /// The handle of the file at `path`, loading it with `load` the first time only. A failed
@@ -130,6 +204,9 @@ impl<T: Send + Sync + 'static> Assets<T> {
         }
         let asset = load(path)?;
         let h = self.add(asset);
+        if let Some(slot) = self.slots.get_mut(h.index as usize) {
+            slot.source = Some(key.clone());
+        }
         self.by_key.insert(key, h);
         Ok(h)
     }
@@ -212,6 +289,28 @@ mod tests {
             vec![0, 0, 0, 255],
             "black specular"
         );
+    }
+
+    #[test]
+    fn replace_bumps_the_generation_and_remove_frees_the_path() {
+        let dir = tempfile::tempdir().unwrap();
+        let f = dir.path().join("a.txt");
+        std::fs::write(&f, b"one").unwrap();
+        let mut assets: Assets<Vec<u8>> = Assets::default();
+        let h = assets.get_or_load(&f, std::fs::read).unwrap();
+        assert_eq!(assets.generation(h), Some(0));
+        assert_eq!(assets.path(h), Some(f.canonicalize().unwrap().as_path()));
+        assert_eq!(assets.replace(h, b"two".to_vec()).unwrap(), b"one");
+        assert_eq!(assets.generation(h), Some(1), "replace bumps the generation");
+        assert_eq!(assets.get(h).unwrap(), b"two");
+        assert_eq!(assets.remove(h).unwrap(), b"two");
+        assert!(assets.get(h).is_none(), "a removed asset is gone");
+        assert_eq!(assets.generation(h), None);
+        assert!(assets.replace(h, Vec::new()).is_none(), "nothing replaces a removed asset");
+        assert_eq!(assets.len(), 0);
+        let again = assets.get_or_load(&f, std::fs::read).unwrap();
+        assert_ne!(again, h, "handles are never reused");
+        assert_eq!(assets.iter().count(), 1);
     }
 
     #[test]

@@ -1,6 +1,7 @@
 //! Components the game puts on drawable entities.
 use crate::assets::{Handle, MeshData, TextureData};
 use bevy_ecs::component::Component;
+use glam::Vec3;
 
 /// The geometry an entity draws: a mesh in [`Assets<MeshData>`](crate::assets::Assets), and
 /// optionally one of its submeshes (one entity per submesh when a mesh has several materials).
@@ -33,10 +34,16 @@ impl Mesh {
     }
 }
 
-/// The seed's Phong material: three textures and the weights of the four terms,
-/// `c_d·mat_d·sat(n·l)·light + c_s·mat_s·sat(r·v)^s·light + c_a·mat_d·ambient + c_g·mat_glow`.
+/// The seed's Phong material: three textures, three colours and the weights of the four terms,
+/// `c_d·mat_d·sat(n·l)·light + c_s·mat_s·sat(r·v)^s·light + c_a·mat_d·ambient + c_g·mat_glow`
+/// with `mat_d = diffuse_color·diffuse_map`, `mat_s = specular_color·specular_map` and
+/// `mat_glow = glow_color·glow_map` (the MTL's `Kd`, `Ks`, `Ke` times `map_Kd`, `map_Ks`,
+/// `map_Ke`).
 ///
-/// A missing texture samples the assets' fallback: white diffuse, black specular, black glow.
+/// A missing texture samples white, so the colour alone decides. The default colours are white
+/// diffuse, black specular and black glow: a material with no textures and default colours is
+/// matte white. [`Material::from_textures`] sets the specular and glow colours to white for the
+/// maps it is given.
 /// Entities with equal materials (same textures, same constants) share one GPU bind group and
 /// are drawn in one instanced call per mesh.
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
@@ -57,6 +64,12 @@ pub struct Material {
     pub c_g: f32,
     /// Specular exponent `s`.
     pub shininess: f32,
+    /// Linear RGB factor of the diffuse map (`Kd`); default white.
+    pub diffuse_color: Vec3,
+    /// Linear RGB factor of the specular map (`Ks`); default black.
+    pub specular_color: Vec3,
+    /// Linear RGB factor of the glow map (`Ke`); default black.
+    pub glow_color: Vec3,
 }
 
 impl Default for Material {
@@ -71,18 +84,27 @@ impl Default for Material {
             c_a: 0.1,
             c_g: 0.5,
             shininess: 20.0,
+            diffuse_color: Vec3::ONE,
+            specular_color: Vec3::ZERO,
+            glow_color: Vec3::ZERO,
         }
     }
 }
 
 impl Material {
-    /// A material with the seed's weights and the given textures.
+    /// A material with the seed's weights and the given textures; the colour of each given map
+    /// is white, so the texture alone decides.
     pub fn from_textures(
         diffuse: Option<Handle<TextureData>>,
         specular: Option<Handle<TextureData>>,
         glow: Option<Handle<TextureData>>,
     ) -> Self {
+        let white_if = |t: &Option<Handle<TextureData>>| {
+            if t.is_some() { Vec3::ONE } else { Vec3::ZERO }
+        };
         Self {
+            specular_color: white_if(&specular),
+            glow_color: white_if(&glow),
             diffuse,
             specular,
             glow,
@@ -103,13 +125,22 @@ impl Material {
             self.c_a.to_bits(),
             self.c_g.to_bits(),
             self.shininess.to_bits(),
+            self.diffuse_color.x.to_bits(),
+            self.diffuse_color.y.to_bits(),
+            self.diffuse_color.z.to_bits(),
+            self.specular_color.x.to_bits(),
+            self.specular_color.y.to_bits(),
+            self.specular_color.z.to_bits(),
+            self.glow_color.x.to_bits(),
+            self.glow_color.y.to_bits(),
+            self.glow_color.z.to_bits(),
         ])
     }
 }
 
 /// A [`Material`] reduced to hashable bits; see [`Material::key`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct MaterialKey(pub [u32; 8]);
+pub struct MaterialKey(pub [u32; 17]);
 
 /// Whether an entity is drawn. Entities without it are visible.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]

@@ -500,6 +500,9 @@ impl Loader<'_> {
                     c_a: material.c_a,
                     c_g: material.c_g,
                     shininess: material.s.unwrap_or(from_mtl.shininess),
+                    diffuse_color: glam::Vec3::from(from_mtl.diffuse_factor),
+                    specular_color: glam::Vec3::from(from_mtl.specular_factor),
+                    glow_color: glam::Vec3::from(from_mtl.glow_factor),
                 },
             });
         }
