@@ -297,7 +297,7 @@ mod tests {
         let f = dir.path().join("a.txt");
         std::fs::write(&f, b"one").unwrap();
         let mut assets: Assets<Vec<u8>> = Assets::default();
-        let h = assets.get_or_load(&f, std::fs::read).unwrap();
+        let h = assets.get_or_load(&f, |p| std::fs::read(p)).unwrap();
         assert_eq!(assets.generation(h), Some(0));
         assert_eq!(assets.path(h), Some(f.canonicalize().unwrap().as_path()));
         assert_eq!(assets.replace(h, b"two".to_vec()).unwrap(), b"one");
@@ -308,7 +308,7 @@ mod tests {
         assert_eq!(assets.generation(h), None);
         assert!(assets.replace(h, Vec::new()).is_none(), "nothing replaces a removed asset");
         assert_eq!(assets.len(), 0);
-        let again = assets.get_or_load(&f, std::fs::read).unwrap();
+        let again = assets.get_or_load(&f, |p| std::fs::read(p)).unwrap();
         assert_ne!(again, h, "handles are never reused");
         assert_eq!(assets.iter().count(), 1);
     }
