@@ -1,5 +1,7 @@
 //! OBJ import against `.t3d` load against a plain read of the `.t3d` bytes (the floor), on a
-//! generated ~50 MB OBJ. Targets: t3d load >= 100x faster than the import, within 2x of the floor.
+//! generated ~60 MB OBJ, and the path users take: `load_obj_cached` with an up-to-date cache.
+//! Targets: t3d load >= 100x faster than the import and within 2x of the floor; the cached load
+//! within 2.5x of the floor.
 //!
 //! `cargo bench -p engine-bench --bench assets`
 
@@ -9,9 +11,7 @@ use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
 use criterion::Criterion;
-use engine::assets::{
-    IMPORTER_VERSION, ImportOptions, T3dFile, import_obj, read_t3d, source_hash, write_t3d,
-};
+use engine::assets::{ImportOptions, import_obj, load_obj_cached, read_t3d, source_hash};
 
 /// A temporary folder removed on drop (the bench crate has no tempfile dependency).
 struct Fixture {
@@ -75,15 +75,18 @@ impl Fixture {
         let t3d = dir.join("terrain.t3d");
         let text = generate_obj(600);
         std::fs::write(&obj, &text).expect("write obj");
-        let model = import_obj(&obj, &ImportOptions::default()).expect("import generated obj");
-        let file = T3dFile {
-            mesh: model.mesh,
-            source_hash: source_hash(text.as_bytes()),
-            importer_version: IMPORTER_VERSION,
-            material_libraries: vec![],
-            warnings: vec![],
-        };
-        write_t3d(&t3d, &file).expect("write t3d");
+        // An OBJ as users have it: last modified a while ago (a just-written file gets no
+        // stamp, see `SourceStamp::SETTLE_TIME`).
+        let an_hour_ago = std::time::SystemTime::now() - Duration::from_secs(3600);
+        std::fs::File::options()
+            .write(true)
+            .open(&obj)
+            .and_then(|f| f.set_modified(an_hour_ago))
+            .expect("set the OBJ's modification time");
+        // The cache is written by the cache itself, as on a user's first load.
+        let first = load_obj_cached(&obj, &ImportOptions::default()).expect("first load");
+        assert!(!first.report.from_cache, "the first load imports");
+        assert_eq!(t3d, engine::assets::cache_path_for(&obj));
         Fixture { dir, obj, t3d }
     }
 }
@@ -112,14 +115,24 @@ fn main() {
         size_mb(&fx.t3d)
     );
     let mut c = Criterion::default().configure_from_args();
-    let mut g = c.benchmark_group("assets_50mb");
+    let cached_load = || {
+        let m = load_obj_cached(&fx.obj, &ImportOptions::default()).expect("cached load");
+        assert!(m.report.from_cache, "the cache is up to date");
+        black_box(m)
+    };
+    let obj_bytes = std::fs::read(&fx.obj).expect("read obj");
+    let mut g = c.benchmark_group("assets_60mb");
     g.sample_size(10);
-    g.measurement_time(Duration::from_secs(20));
+    g.measurement_time(Duration::from_secs(15));
     g.bench_function("obj_import", |b| {
         b.iter(|| black_box(import_obj(&fx.obj, &ImportOptions::default()).expect("import")))
     });
     g.bench_function("t3d_load", |b| {
         b.iter(|| black_box(read_t3d(&fx.t3d).expect("t3d")))
+    });
+    g.bench_function("load_obj_cached", |b| b.iter(cached_load));
+    g.bench_function("source_hash_obj", |b| {
+        b.iter(|| black_box(source_hash(black_box(&obj_bytes))))
     });
     g.bench_function("fs_read_floor", |b| {
         b.iter(|| black_box(std::fs::read(&fx.t3d).expect("read")))
@@ -140,6 +153,18 @@ fn main() {
         },
         31,
     );
+    let cached = median(
+        || {
+            cached_load();
+        },
+        31,
+    );
+    let hash = median(
+        || {
+            black_box(source_hash(black_box(&obj_bytes)));
+        },
+        31,
+    );
     let floor = median(
         || {
             black_box(std::fs::read(&fx.t3d).expect("read"));
@@ -148,9 +173,12 @@ fn main() {
     );
     let speedup = obj.as_secs_f64() / t3d.as_secs_f64();
     let over_floor = t3d.as_secs_f64() / floor.as_secs_f64();
-    println!("median obj_import   {obj:?}");
-    println!("median t3d_load     {t3d:?}");
-    println!("median fs_read      {floor:?}");
+    let cached_over_floor = cached.as_secs_f64() / floor.as_secs_f64();
+    println!("median obj_import       {obj:?}");
+    println!("median t3d_load         {t3d:?}");
+    println!("median load_obj_cached  {cached:?}");
+    println!("median source_hash_obj  {hash:?}");
+    println!("median fs_read          {floor:?}");
     println!(
         "t3d load is {speedup:.0}x faster than OBJ import (target >= 100x: {})",
         if speedup >= 100.0 { "met" } else { "MISSED" }
@@ -158,5 +186,14 @@ fn main() {
     println!(
         "t3d load is {over_floor:.2}x the plain read (target <= 2x: {})",
         if over_floor <= 2.0 { "met" } else { "MISSED" }
+    );
+    println!(
+        "load_obj_cached (fresh cache) is {cached_over_floor:.2}x the plain read of its t3d \
+         (target <= 2.5x: {})",
+        if cached_over_floor <= 2.5 {
+            "met"
+        } else {
+            "MISSED"
+        }
     );
 }

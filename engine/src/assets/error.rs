@@ -2,9 +2,15 @@
 
 use std::path::PathBuf;
 
+use super::io::FileReadError;
+
 /// Why an OBJ (or one of its MTL files) could not be imported.
 #[derive(Debug, thiserror::Error)]
 pub enum ObjError {
+    /// The file is not a regular file, is larger than
+    /// [`MAX_MESH_FILE_BYTES`](super::io::MAX_MESH_FILE_BYTES), or could not be read.
+    #[error(transparent)]
+    File(#[from] FileReadError),
     /// The file could not be read.
     #[error("{}: cannot read: {source}", path.display())]
     Io {
@@ -55,6 +61,10 @@ pub enum ObjError {
 /// Why a `.t3d` file could not be read or written.
 #[derive(Debug, thiserror::Error)]
 pub enum T3dError {
+    /// The file is not a regular file, is larger than
+    /// [`MAX_MESH_FILE_BYTES`](super::io::MAX_MESH_FILE_BYTES), or could not be opened.
+    #[error(transparent)]
+    File(#[from] FileReadError),
     #[error("{}: cannot access: {source}", path.display())]
     Io {
         path: PathBuf,
@@ -90,6 +100,10 @@ pub enum T3dError {
 /// Why a texture could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum TextureError {
+    /// The file is not a regular file, is larger than
+    /// [`MAX_TEXTURE_FILE_BYTES`](super::io::MAX_TEXTURE_FILE_BYTES), or could not be read.
+    #[error(transparent)]
+    File(#[from] FileReadError),
     #[error("{}: cannot read texture: {source}", path.display())]
     Io {
         path: PathBuf,

@@ -65,6 +65,15 @@ fn kind_of(meta: &std::fs::Metadata) -> &'static str {
 /// Checks that `path` (after following symlinks) is a regular file of at most `max_bytes`
 /// bytes, without opening it (opening a FIFO would block). Returns its length.
 pub fn check_regular_file(path: &Path, max_bytes: u64) -> Result<u64, FileReadError> {
+    regular_file_metadata(path, max_bytes).map(|meta| meta.len())
+}
+
+/// [`check_regular_file`], returning the file's metadata (size, modification time) for callers
+/// that key caches on them.
+pub fn regular_file_metadata(
+    path: &Path,
+    max_bytes: u64,
+) -> Result<std::fs::Metadata, FileReadError> {
     let meta = std::fs::metadata(path).map_err(|source| FileReadError::Io {
         path: path.to_path_buf(),
         source,
@@ -81,7 +90,7 @@ pub fn check_regular_file(path: &Path, max_bytes: u64) -> Result<u64, FileReadEr
             limit: max_bytes,
         });
     }
-    Ok(meta.len())
+    Ok(meta)
 }
 
 /// Opens `path` for reading after [`check_regular_file`]; for readers that stream.

@@ -6,6 +6,7 @@ use std::io::Cursor;
 use std::path::{Component, Path, PathBuf};
 
 use super::encoding::{DecodeError, decode_text};
+use super::io::{MAX_TEXT_FILE_BYTES, read_regular_file};
 use super::report::{ImportReport, WarningKind};
 
 /// A Phong material as the seed's pixel shader uses it:
@@ -212,12 +213,12 @@ fn sanitize_mtl(text: &str) -> (String, Vec<usize>) {
 }
 
 fn parse_mtl_file(path: &Path, report: &mut ImportReport) -> Vec<tobj::Material> {
-    let bytes = match std::fs::read(path) {
+    let bytes = match read_regular_file(path, MAX_TEXT_FILE_BYTES) {
         Ok(b) => b,
         Err(e) => {
             report.warn(
                 WarningKind::MaterialMissing,
-                format!("{}: cannot read material library: {e}", path.display()),
+                format!("material library not read: {e}"),
             );
             return Vec::new();
         }

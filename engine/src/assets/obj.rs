@@ -30,6 +30,7 @@ use std::path::{Path, PathBuf};
 
 use super::encoding::{DecodeError, decode_text};
 use super::error::ObjError;
+use super::io::{MAX_MESH_FILE_BYTES, read_regular_file};
 use super::material::{Material, load_materials};
 use super::mesh::{Aabb, MeshData, Submesh, Vertex};
 use super::normals::fill_normals;
@@ -88,12 +89,11 @@ pub(crate) struct Geometry {
     pub report: ImportReport,
 }
 
-/// Imports the OBJ at `path` with its materials.
+/// Imports the OBJ at `path` with its materials. The file is read through
+/// [`read_regular_file`]: a FIFO, a device or a file over [`MAX_MESH_FILE_BYTES`] is an error
+/// naming it.
 pub fn import_obj(path: &Path, options: &ImportOptions) -> Result<Model, ObjError> {
-    let bytes = std::fs::read(path).map_err(|source| ObjError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = read_regular_file(path, MAX_MESH_FILE_BYTES)?;
     import_obj_bytes(path, &bytes, options)
 }
 

@@ -1,4 +1,4 @@
-//! The `.t3d` binary mesh format (version 1), documented byte by byte in `docs/t3d.md`.
+//! The `.t3d` binary mesh format (version 2), documented byte by byte in `docs/t3d.md`.
 //!
 //! The reader checks the magic, byte order and version, computes the size of every section with
 //! checked arithmetic and compares the total with the bytes really present **before** allocating
@@ -11,15 +11,19 @@ use std::io::{Read, Write};
 use std::path::{Path, PathBuf};
 
 use super::error::T3dError;
+use super::hash::SourceStamp;
+use super::io::{MAX_MESH_FILE_BYTES, open_regular_file};
 use super::mesh::{Aabb, MeshData, Submesh, Vertex};
 use super::report::{ImportWarning, WarningKind};
 
 /// The first eight bytes of every `.t3d` file.
 pub const T3D_MAGIC: [u8; 8] = *b"T3DMESH\0";
 /// The format version this build reads and writes.
-pub const T3D_FORMAT_VERSION: u32 = 1;
+/// Version 2 added the source stamp (size and modification time of the OBJ) and hashes the
+/// source with XXH3-64 instead of FNV-1a; version 1 files are refused (a cache is rebuilt).
+pub const T3D_FORMAT_VERSION: u32 = 2;
 const BYTE_ORDER_MARK: u32 = 0x0102_0304;
-const HEADER_SIZE: usize = 96;
+const HEADER_SIZE: usize = 112;
 /// Layout id 1: position f32x3, texcoord f32x2, normal f32x3, tangent f32x3.
 const VERTEX_LAYOUT: u32 = 1;
 const SUBMESH_ENTRY: u64 = 12;
@@ -34,6 +38,9 @@ pub struct T3dFile {
     pub source_hash: u64,
     /// [`super::IMPORTER_VERSION`] of the importer that made it.
     pub importer_version: u32,
+    /// Size and modification time of the OBJ when it was read ([`SourceStamp::UNKNOWN`] if
+    /// not recorded).
+    pub source_stamp: SourceStamp,
     /// The OBJ's `mtllib` references, as written (resolved against the OBJ's folder).
     pub material_libraries: Vec<String>,
     /// The geometry warnings of the import.
@@ -52,6 +59,7 @@ struct Header {
     bounds: Aabb,
     source_hash: u64,
     importer_version: u32,
+    source_stamp: SourceStamp,
 }
 
 /// Byte offsets of the sections, computed with checked arithmetic.
@@ -69,6 +77,10 @@ fn u32_at(b: &[u8], at: usize) -> u32 {
         a.copy_from_slice(s);
     }
     u32::from_le_bytes(a)
+}
+
+fn u64_at(b: &[u8], at: usize) -> u64 {
+    u64::from(u32_at(b, at)) | (u64::from(u32_at(b, at + 4)) << 32)
 }
 
 fn f32_at(b: &[u8], at: usize) -> f32 {
@@ -137,8 +149,6 @@ fn parse_header(path: &Path, b: &[u8], actual_len: u64) -> Result<(Header, Layou
     if layout != VERTEX_LAYOUT {
         return Err(invalid(path, format!("unknown vertex layout {layout}")));
     }
-    let mut hash = [0u8; 8];
-    hash.copy_from_slice(&b[80..88]);
     let h = Header {
         vertex_count: u32_at(b, 28),
         index_count: u32_at(b, 32),
@@ -151,8 +161,12 @@ fn parse_header(path: &Path, b: &[u8], actual_len: u64) -> Result<(Header, Layou
             min: [f32_at(b, 56), f32_at(b, 60), f32_at(b, 64)],
             max: [f32_at(b, 68), f32_at(b, 72), f32_at(b, 76)],
         },
-        source_hash: u64::from_le_bytes(hash),
+        source_hash: u64_at(b, 80),
         importer_version: u32_at(b, 88),
+        source_stamp: SourceStamp {
+            size: u64_at(b, 96),
+            modified_ns: u64_at(b, 104),
+        },
     };
     if u32_at(b, 92) != 0 {
         return Err(invalid(path, "unknown flags"));
@@ -340,6 +354,7 @@ fn finish(
         },
         source_hash: h.source_hash,
         importer_version: h.importer_version,
+        source_stamp: h.source_stamp,
         material_libraries: t.libraries,
         warnings: t.warnings,
     })
@@ -387,15 +402,16 @@ pub fn read_t3d_bytes(path: &Path, bytes: &[u8]) -> Result<T3dFile, T3dError> {
     finish(path, h, t, (vertices, vmax), (indices, imax))
 }
 
-/// Reads a `.t3d` file. The vertex and index data are read straight into their final buffers,
-/// which are allocated only after the header's counts have been checked against the file size.
+/// Reads a `.t3d` file. Only a regular file of at most [`MAX_MESH_FILE_BYTES`] is opened (see
+/// [`open_regular_file`]). The vertex and index data are read straight into their final
+/// buffers, which are allocated only after the header's counts have been checked against the
+/// file size.
 pub fn read_t3d(path: &Path) -> Result<T3dFile, T3dError> {
     let io = |source| T3dError::Io {
         path: path.to_path_buf(),
         source,
     };
-    let mut file = File::open(path).map_err(io)?;
-    let len = file.metadata().map_err(io)?.len();
+    let (mut file, len) = open_regular_file(path, MAX_MESH_FILE_BYTES)?;
     let mut head = vec![0u8; HEADER_SIZE.min(len as usize)];
     file.read_exact(&mut head).map_err(io)?;
     let (h, l) = parse_header(path, &head, len)?;
@@ -483,6 +499,8 @@ pub fn write_t3d_bytes(file: &T3dFile) -> std::io::Result<Vec<u8>> {
     out.extend_from_slice(&file.source_hash.to_le_bytes());
     push_u32(&mut out, file.importer_version);
     push_u32(&mut out, 0);
+    out.extend_from_slice(&file.source_stamp.size.to_le_bytes());
+    out.extend_from_slice(&file.source_stamp.modified_ns.to_le_bytes());
     debug_assert_eq!(out.len(), HEADER_SIZE);
     for s in &m.submeshes {
         push_u32(&mut out, s.index_range.start);
@@ -584,6 +602,10 @@ mod tests {
             },
             source_hash: 0xdead_beef_0123_4567,
             importer_version: 7,
+            source_stamp: SourceStamp {
+                size: 1234,
+                modified_ns: 1_700_000_000_123_456_789,
+            },
             material_libraries: vec!["a b.mtl".into()],
             warnings: vec![ImportWarning {
                 kind: WarningKind::UvsMissing,
@@ -671,7 +693,7 @@ mod tests {
             read_t3d_bytes(p(), &b).unwrap_err(),
             T3dError::UnsupportedVersion {
                 found: 0,
-                expected: 1,
+                expected: T3D_FORMAT_VERSION,
                 ..
             }
         ));
@@ -681,6 +703,42 @@ mod tests {
             read_t3d_bytes(p(), &b).unwrap_err(),
             T3dError::WrongEndianness { .. }
         ));
+    }
+
+    /// The same file as format version 1 wrote it: a 96-byte header without the source stamp.
+    fn as_version_1(v2: &[u8]) -> Vec<u8> {
+        let mut b = v2[..96].to_vec();
+        b[8..12].copy_from_slice(&1u32.to_le_bytes());
+        b[16..20].copy_from_slice(&96u32.to_le_bytes());
+        b.extend_from_slice(&v2[HEADER_SIZE..]);
+        b
+    }
+
+    #[test]
+    fn version_1_files_are_refused_not_misread() {
+        let v1 = as_version_1(&write_t3d_bytes(&sample()).unwrap());
+        let e = read_t3d_bytes(p(), &v1).unwrap_err();
+        assert!(
+            matches!(
+                e,
+                T3dError::UnsupportedVersion {
+                    found: 1,
+                    expected: 2,
+                    ..
+                }
+            ),
+            "{e}"
+        );
+        assert!(e.to_string().contains("mem.t3d"), "names the file: {e}");
+    }
+
+    #[test]
+    fn stamp_round_trips_at_its_documented_offsets() {
+        let bytes = write_t3d_bytes(&sample()).unwrap();
+        assert_eq!(bytes[96..104], 1234u64.to_le_bytes());
+        assert_eq!(bytes[104..112], 1_700_000_000_123_456_789u64.to_le_bytes());
+        let f = read_t3d_bytes(p(), &bytes).unwrap();
+        assert_eq!(f.source_stamp, sample().source_stamp);
     }
 
     #[test]

@@ -7,6 +7,7 @@ use std::path::Path;
 use image::GenericImageView;
 
 use super::error::TextureError;
+use super::io::{MAX_TEXTURE_FILE_BYTES, read_regular_file};
 
 /// How the renderer must sample a texture.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -242,16 +243,15 @@ pub fn load_texture_bytes(
     Ok(tex)
 }
 
-/// Reads and decodes a texture file (see [`load_texture_bytes`]).
+/// Reads and decodes a texture file (see [`load_texture_bytes`]). The file is read through
+/// [`read_regular_file`]: a FIFO, a device or a file over [`MAX_TEXTURE_FILE_BYTES`] is an error
+/// naming it.
 pub fn load_texture(
     path: &Path,
     color_space: ColorSpace,
     max_dimension: u32,
 ) -> Result<TextureData, TextureError> {
-    let bytes = std::fs::read(path).map_err(|source| TextureError::Io {
-        path: path.to_path_buf(),
-        source,
-    })?;
+    let bytes = read_regular_file(path, MAX_TEXTURE_FILE_BYTES)?;
     load_texture_bytes(path, &bytes, color_space, max_dimension)
 }
 

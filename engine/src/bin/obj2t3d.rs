@@ -5,14 +5,16 @@
 //! obj2t3d [--root DIR] --info FILE       one JSON line about an .obj or .t3d
 //! ```
 //! Exit 0 on success, 1 with `error: ...` (naming the file) on stderr for any bad input. A failed
-//! conversion creates no output and leaves an existing one untouched.
+//! conversion creates no output and leaves an existing one untouched. Inputs are read through
+//! `engine::assets::io`: a FIFO, a device or an over-sized file is refused at once.
 
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
+use engine::assets::io::{MAX_MESH_FILE_BYTES, open_regular_file, read_regular_file};
 use engine::assets::{
-    IMPORTER_VERSION, ImportOptions, MeshData, T3D_MAGIC, T3dFile, import_obj, read_t3d,
-    source_hash, write_t3d,
+    IMPORTER_VERSION, ImportOptions, MeshData, SourceStamp, T3D_MAGIC, T3dFile, import_obj,
+    read_t3d, source_hash, write_t3d,
 };
 
 const USAGE: &str =
@@ -51,17 +53,17 @@ fn parse_args(args: &[String]) -> Result<(Command, ImportOptions), String> {
     Ok((command, options))
 }
 
-fn is_t3d(path: &Path) -> bool {
+/// Whether `path` is to be read as a `.t3d` (by its magic, else by its extension). Only a
+/// regular file is opened: opening a FIFO would block.
+fn is_t3d(path: &Path) -> Result<bool, String> {
     use std::io::Read;
+    let (mut file, _) = open_regular_file(path, MAX_MESH_FILE_BYTES).map_err(|e| e.to_string())?;
     let mut magic = [0u8; 8];
-    let by_bytes = std::fs::File::open(path)
-        .and_then(|mut f| f.read_exact(&mut magic))
-        .is_ok()
-        && magic == T3D_MAGIC;
-    by_bytes
+    let by_bytes = file.read_exact(&mut magic).is_ok() && magic == T3D_MAGIC;
+    Ok(by_bytes
         || path
             .extension()
-            .is_some_and(|e| e.eq_ignore_ascii_case("t3d"))
+            .is_some_and(|e| e.eq_ignore_ascii_case("t3d")))
 }
 
 fn info_json(mesh: &MeshData, warnings: Vec<String>) -> String {
@@ -80,7 +82,7 @@ fn info_json(mesh: &MeshData, warnings: Vec<String>) -> String {
 fn run(command: Command, options: &ImportOptions) -> Result<(), String> {
     match command {
         Command::Info { file } => {
-            let line = if is_t3d(&file) {
+            let line = if is_t3d(&file)? {
                 let t = read_t3d(&file).map_err(|e| e.to_string())?;
                 info_json(
                     &t.mesh,
@@ -94,8 +96,16 @@ fn run(command: Command, options: &ImportOptions) -> Result<(), String> {
             Ok(())
         }
         Command::Convert { input, output } => {
-            let bytes = std::fs::read(&input)
+            let now = std::time::SystemTime::now();
+            let meta = std::fs::metadata(&input)
                 .map_err(|e| format!("{}: cannot read: {e}", input.display()))?;
+            let bytes =
+                read_regular_file(&input, MAX_MESH_FILE_BYTES).map_err(|e| e.to_string())?;
+            // As the OBJ cache records it, so OUT can serve as `IN`'s cache beside it.
+            let stamp = match SourceStamp::from_metadata(&meta, now) {
+                s if s.size == bytes.len() as u64 => s,
+                _ => SourceStamp::UNKNOWN,
+            };
             let model = engine::assets::import_obj_bytes(&input, &bytes, options)
                 .map_err(|e| e.to_string())?;
             for w in &model.report.warnings {
@@ -105,6 +115,7 @@ fn run(command: Command, options: &ImportOptions) -> Result<(), String> {
                 mesh: model.mesh,
                 source_hash: source_hash(&bytes),
                 importer_version: IMPORTER_VERSION,
+                source_stamp: stamp,
                 material_libraries: model.material_libraries,
                 warnings: model
                     .report
