@@ -1,27 +1,38 @@
-//! Generates the game's meshes and textures, deterministically, and renders previews of them.
+//! Generates the game's meshes and textures, deterministically, checks every file it writes by
+//! reading it back with the engine's importer, and renders previews with the engine's renderer.
 //!
 //! ```text
-//! cargo run --release -p game --bin make-assets                      # write assets/
-//! cargo run --release -p game --bin make-assets -- --preview a.png   # cockpit from the pilot's seat
-//! cargo run --release -p game --bin make-assets -- --preview-world b.png
+//! cargo run --release -p make-assets                      # write assets/
+//! cargo run --release -p make-assets -- --preview a.png   # cockpit from the pilot's seat
+//! cargo run --release -p make-assets -- --preview-world b.png
 //! ```
 //! `--assets DIR` picks another asset folder (default: the workspace's `assets/`). Previews read
 //! the files already written there. See `docs/assets.md`.
+//!
+//! Modules: `noise` (seeded PRNG and value noise), `mesh` and `shapes` (geometry), `paint`
+//! (textures), `cockpit` and `world` (the assets), `export` (OBJ/MTL/PNG writers), `check`
+//! (read back with `engine::assets`), `preview` (drawn with `engine::render`).
 
-mod make_assets;
+mod check;
+mod cockpit;
+mod export;
+mod mesh;
+mod noise;
+mod paint;
+mod preview;
+mod shapes;
+mod world;
 
 use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use glam::{Mat4, Vec3};
 
-use make_assets::export::{self, AssetSet};
-use make_assets::preview::{self, Camera, Item};
-use make_assets::{cockpit, world};
+use export::AssetSet;
+use preview::{Camera, Item};
 
 const PREVIEW_WIDTH: u32 = 1280;
 const PREVIEW_HEIGHT: u32 = 720;
-const SUPERSAMPLE: u32 = 2;
 
 #[derive(Debug, Default)]
 struct Args {
@@ -59,7 +70,7 @@ fn main() -> Result<()> {
     let args = parse_args()?;
     let assets = args.assets.clone().unwrap_or_else(|| {
         Path::new(env!("CARGO_MANIFEST_DIR"))
-            .join("..")
+            .join("../..")
             .join("assets")
     });
     if args.preview.is_none() && args.preview_world.is_none() {
@@ -95,11 +106,15 @@ fn generate(assets: &Path) -> Result<()> {
             hi.y,
             hi.z
         );
-        for path in export::write_set(&assets.join(folder), set)? {
-            let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        let written = export::write_set(&assets.join(folder), set)?;
+        for path in &written {
+            let size = std::fs::metadata(path).map(|m| m.len()).unwrap_or(0);
             total += size;
             println!("  {:>9} bytes  {}", size, path.display());
         }
+        let obj = written.first().context("no OBJ written")?;
+        check::written_set(obj, set)?;
+        println!("  checked with the engine's importer");
     }
     println!("total {:.2} MB", total as f64 / 1e6);
     Ok(())
@@ -122,20 +137,13 @@ fn preview_cockpit(assets: &Path, out: &Path) -> Result<()> {
     let camera_from_cockpit = Mat4::from_translation(Vec3::new(0.0, -0.8, 2.1))
         * Mat4::from_rotation_y(std::f32::consts::PI)
         * Mat4::from_scale(Vec3::splat(0.05));
-    let item = Item::load(&assets.join("cockpit/cockpit.obj"), camera_from_cockpit)?;
+    let item = Item::new(&assets.join("cockpit/cockpit.obj"), camera_from_cockpit);
     let camera = Camera {
         view_from_world: Mat4::IDENTITY,
         fov_y_radians: 60f32.to_radians(),
         near: 0.05,
     };
-    let image = preview::render(
-        &[item],
-        camera,
-        light(),
-        PREVIEW_WIDTH,
-        PREVIEW_HEIGHT,
-        SUPERSAMPLE,
-    );
+    let image = preview::render(&[item], camera, light(), PREVIEW_WIDTH, PREVIEW_HEIGHT)?;
     save_preview(&image, out)
 }
 
@@ -146,38 +154,38 @@ fn preview_world(assets: &Path, out: &Path) -> Result<()> {
         Mat4::from_translation(t) * rot * Mat4::from_scale(Vec3::splat(s))
     };
     let items = vec![
-        Item::load(
+        Item::new(
             &assets.join("station/station.obj"),
             place(
                 Vec3::new(10.0, 0.0, 0.0),
                 Mat4::from_rotation_x(-0.45) * Mat4::from_rotation_z(0.25),
                 1.0,
             ),
-        )?,
-        Item::load(
+        ),
+        Item::new(
             &assets.join("asteroids/asteroid_a.obj"),
             place(
                 Vec3::new(-95.0, 25.0, -10.0),
                 Mat4::from_rotation_y(0.7),
                 1.0,
             ),
-        )?,
-        Item::load(
+        ),
+        Item::new(
             &assets.join("asteroids/asteroid_b.obj"),
             place(
                 Vec3::new(-55.0, -25.0, -75.0),
                 Mat4::from_rotation_z(0.5),
                 1.0,
             ),
-        )?,
-        Item::load(
+        ),
+        Item::new(
             &assets.join("asteroids/asteroid_c.obj"),
             place(Vec3::new(95.0, 35.0, 40.0), Mat4::from_rotation_x(1.1), 1.0),
-        )?,
-        Item::load(
+        ),
+        Item::new(
             &assets.join("planet/terrain.obj"),
             place(Vec3::new(0.0, -330.0, 650.0), Mat4::IDENTITY, 1.0),
-        )?,
+        ),
     ];
     let eye = Vec3::new(-25.0, 22.0, -150.0);
     let camera = Camera {
@@ -189,13 +197,6 @@ fn preview_world(assets: &Path, out: &Path) -> Result<()> {
         fov_y_radians: 60f32.to_radians(),
         near: 1.0,
     };
-    let image = preview::render(
-        &items,
-        camera,
-        light(),
-        PREVIEW_WIDTH,
-        PREVIEW_HEIGHT,
-        SUPERSAMPLE,
-    );
+    let image = preview::render(&items, camera, light(), PREVIEW_WIDTH, PREVIEW_HEIGHT)?;
     save_preview(&image, out)
 }

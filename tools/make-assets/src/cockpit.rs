@@ -1083,7 +1083,7 @@ pub fn build() -> AssetSet {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::make_assets::export::obj_text;
+    use crate::export::obj_text;
 
     #[test]
     fn cockpit_keeps_clear_of_the_near_plane() {
