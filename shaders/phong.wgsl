@@ -1,10 +1,11 @@
 // The seed's mesh shaders (assignment 6): transformation in the vertex stage, Phong lighting in
 // world space in the fragment stage, plus the debug views.
 //
-// Bind groups by update frequency: 0 per frame, 1 per material; per-instance matrices come in
-// as a vertex buffer stepped per instance. Struct field order matches the `#[repr(C)]` Rust
-// structs: `FrameUniform`/`MaterialUniform` (engine/src/render/renderer.rs) and `Vertex` /
-// `InstanceData` (engine/src/assets/mesh.rs, engine/src/render/batch.rs).
+// Bind groups by update frequency: 0 per frame, 1 per texture set (the three maps and the
+// sampler), 2 the material constants (one slot per batch, at a dynamic offset); per-instance
+// matrices come in as a vertex buffer stepped per instance. Struct field order matches the
+// `#[repr(C)]` Rust structs: `FrameUniform`/`MaterialUniform` (engine/src/render/pipeline.rs)
+// and `Vertex` / `InstanceData` (engine/src/assets/mesh.rs, engine/src/render/batch.rs).
 
 struct Frame {
     clip_from_world: mat4x4<f32>,
@@ -33,15 +34,21 @@ struct MaterialConstants {
     _pad0: f32,
     _pad1: f32,
     _pad2: f32,
+    // rgb: the factors of the maps (the MTL's Kd, Ks, Ke), linear; a unused. A missing map
+    // samples white, so the factor alone decides.
+    diffuse_color: vec4<f32>,
+    specular_color: vec4<f32>,
+    glow_color: vec4<f32>,
 }
 
 @group(0) @binding(0) var<uniform> frame: Frame;
 
-@group(1) @binding(0) var<uniform> material: MaterialConstants;
-@group(1) @binding(1) var diffuse_texture: texture_2d<f32>;
-@group(1) @binding(2) var specular_texture: texture_2d<f32>;
-@group(1) @binding(3) var glow_texture: texture_2d<f32>;
-@group(1) @binding(4) var material_sampler: sampler;
+@group(1) @binding(0) var diffuse_texture: texture_2d<f32>;
+@group(1) @binding(1) var specular_texture: texture_2d<f32>;
+@group(1) @binding(2) var glow_texture: texture_2d<f32>;
+@group(1) @binding(3) var material_sampler: sampler;
+
+@group(2) @binding(0) var<uniform> material: MaterialConstants;
 
 struct VertexIn {
     @location(0) position: vec3<f32>,
@@ -101,9 +108,13 @@ fn vs_main(vertex: VertexIn, instance: InstanceIn) -> VertexOut {
 @fragment
 fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     // Sampled before any branch: implicit derivatives need uniform control flow.
-    let mat_diffuse = textureSample(diffuse_texture, material_sampler, in.texcoord).rgb;
-    let mat_specular = textureSample(specular_texture, material_sampler, in.texcoord).rgb;
-    let mat_glow = textureSample(glow_texture, material_sampler, in.texcoord).rgb;
+    // mat_d = Kd·map_Kd, mat_s = Ks·map_Ks, mat_glow = Ke·map_Ke.
+    let mat_diffuse = material.diffuse_color.rgb
+        * textureSample(diffuse_texture, material_sampler, in.texcoord).rgb;
+    let mat_specular = material.specular_color.rgb
+        * textureSample(specular_texture, material_sampler, in.texcoord).rgb;
+    let mat_glow = material.glow_color.rgb
+        * textureSample(glow_texture, material_sampler, in.texcoord).rgb;
     let col_light = frame.light_color.rgb;
     let col_light_ambient = frame.ambient_color.rgb;
 

@@ -304,6 +304,7 @@ fn cockpit_layer_is_drawn_in_front_of_a_wall_it_intersects() -> Result<()> {
         .add(TextureData::solid([40, 200, 40, 255], ColorSpace::Srgb));
     let wall = Material {
         glow: Some(wall_glow),
+        glow_color: Vec3::ONE,
         ..wall
     };
     // The wall at z = 2 cuts the cube (centre z = 2.35, nearest edge 1.67): as world geometry
@@ -363,69 +364,21 @@ fn linear_to_srgb(l: f32) -> f32 {
         }
 }
 
+/// The Phong formula with the colour factors, `mat_d = Kd·map_Kd`, `mat_s = Ks·map_Ks`,
+/// `mat_glow = Ke·map_Ke`, checked at the centre pixel for the lit result and each term: once
+/// with textures and non-white factors, once with no textures (a missing map samples white,
+/// so the factors alone decide).
 #[test]
 fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
     let Some(ctx) = gpu("phong_pixel_check") else {
         return Ok(());
     };
     let mut r = renderer(&ctx);
-    let mut app = app();
-    let world = app.world_mut();
-    let quad_h = world.resource_mut::<Assets<MeshData>>().add(quad());
     let (d, s, g) = (
         [200u8, 120, 80, 255],
         [180u8, 150, 120, 255],
         [30u8, 60, 20, 255],
     );
-    let material = {
-        let mut t = world.resource_mut::<Assets<TextureData>>();
-        Material {
-            diffuse: Some(t.add(TextureData::solid(d, ColorSpace::Srgb))),
-            specular: Some(t.add(TextureData::solid(s, ColorSpace::Linear))),
-            glow: Some(t.add(TextureData::solid(g, ColorSpace::Srgb))),
-            c_d: 0.5,
-            c_s: 0.4,
-            c_a: 0.1,
-            c_g: 0.5,
-            shininess: 20.0,
-            diffuse_color: glam::Vec3::ONE,
-            specular_color: glam::Vec3::ONE,
-            glow_color: glam::Vec3::ONE,
-        }
-    };
-    let light = Vec3::new(0.0, 0.5, -1.0).normalize();
-    let light_color = Vec3::new(1.0, 0.9, 0.8);
-    let ambient = Vec3::new(0.3, 0.3, 0.4);
-    world.insert_resource(DirectionalLight {
-        direction: light,
-        color: light_color,
-    });
-    world.insert_resource(engine::render::AmbientLight { color: ambient });
-    world.spawn((
-        Mesh::new(quad_h),
-        material,
-        Transform::from_xyz(0.0, 0.0, 2.0),
-    ));
-    let cam = camera_at(&mut app, Vec3::ZERO, Vec3::Z);
-
-    let (px, py) = (W / 2, H / 2);
-    app.insert_resource(DebugView::Lit);
-    let _ = capture(&mut r, &mut app);
-    let view = *app
-        .world()
-        .get::<engine::camera::CameraView>(cam)
-        .context("camera view")?;
-    // The world point under the pixel centre, on the quad's plane z = 2.
-    let ndc = Vec4::new(
-        (px as f32 + 0.5) / W as f32 * 2.0 - 1.0,
-        1.0 - (py as f32 + 0.5) / H as f32 * 2.0,
-        0.5,
-        1.0,
-    );
-    let far = view.clip_from_world.inverse() * ndc;
-    let dir = (far.truncate() / far.w - view.eye).normalize();
-    let p = view.eye + dir * ((2.0 - view.eye.z) / dir.z);
-
     let lin = |c: [u8; 4]| {
         Vec3::new(
             srgb_to_linear(c[0]),
@@ -433,43 +386,118 @@ fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
             srgb_to_linear(c[2]),
         )
     };
-    let mat_d = lin(d);
-    let mat_s = Vec3::new(f32::from(s[0]), f32::from(s[1]), f32::from(s[2])) / 255.0;
-    let mat_g = lin(g);
-    let n = -Vec3::Z;
-    let l = light;
-    let refl = -l - 2.0 * n.dot(-l) * n;
-    let v = (view.eye - p).normalize();
-    let diffuse = material.c_d * mat_d * n.dot(l).clamp(0.0, 1.0) * light_color;
-    let specular =
-        material.c_s * mat_s * refl.dot(v).clamp(0.0, 1.0).powf(material.shininess) * light_color;
-    let ambient_term = material.c_a * mat_d * ambient;
-    let glow = material.c_g * mat_g;
-    assert!(
-        specular.x > 0.02,
-        "the setup must show a specular highlight, got {specular}"
-    );
-
+    let kd = Vec3::new(0.9, 0.6, 0.8);
+    let ks = Vec3::new(0.7, 1.0, 0.5);
+    let ke = Vec3::new(0.6, 0.3, 0.5);
     let mut report = Vec::new();
-    for (view_kind, expected) in [
-        (DebugView::Lit, diffuse + specular + ambient_term + glow),
-        (DebugView::Diffuse, diffuse),
-        (DebugView::Specular, specular),
-        (DebugView::Ambient, ambient_term),
-        (DebugView::Glow, glow),
-        (DebugView::Normals, n * 0.5 + 0.5),
-    ] {
-        app.insert_resource(view_kind);
-        let img = capture(&mut r, &mut app);
-        let got = img.get_pixel(px, py);
-        for c in 0..3 {
-            let want = linear_to_srgb(expected[c]);
-            let diff = (f32::from(got[c]) - want).abs();
-            if diff > 2.0 {
-                report.push(format!(
-                    "{view_kind}: channel {c} is {} but the formula gives {want:.2}",
-                    got[c]
-                ));
+    for textured in [true, false] {
+        let mut app = app();
+        let world = app.world_mut();
+        let quad_h = world.resource_mut::<Assets<MeshData>>().add(quad());
+        let material = {
+            let mut t = world.resource_mut::<Assets<TextureData>>();
+            let mut add = |c, cs| textured.then(|| t.add(TextureData::solid(c, cs)));
+            Material {
+                diffuse: add(d, ColorSpace::Srgb),
+                specular: add(s, ColorSpace::Linear),
+                glow: add(g, ColorSpace::Srgb),
+                c_d: 0.5,
+                c_s: 0.4,
+                c_a: 0.1,
+                c_g: 0.5,
+                shininess: 20.0,
+                diffuse_color: kd,
+                specular_color: ks,
+                glow_color: ke,
+            }
+        };
+        let (map_d, map_s, map_g) = if textured {
+            (
+                lin(d),
+                Vec3::new(f32::from(s[0]), f32::from(s[1]), f32::from(s[2])) / 255.0,
+                lin(g),
+            )
+        } else {
+            (Vec3::ONE, Vec3::ONE, Vec3::ONE)
+        };
+        let light = Vec3::new(0.0, 0.5, -1.0).normalize();
+        let light_color = Vec3::new(1.0, 0.9, 0.8);
+        let ambient = Vec3::new(0.3, 0.3, 0.4);
+        world.insert_resource(DirectionalLight {
+            direction: light,
+            color: light_color,
+        });
+        world.insert_resource(engine::render::AmbientLight { color: ambient });
+        world.spawn((
+            Mesh::new(quad_h),
+            material,
+            Transform::from_xyz(0.0, 0.0, 2.0),
+        ));
+        let cam = camera_at(&mut app, Vec3::ZERO, Vec3::Z);
+
+        let (px, py) = (W / 2, H / 2);
+        app.insert_resource(DebugView::Lit);
+        let _ = capture(&mut r, &mut app);
+        let view = *app
+            .world()
+            .get::<engine::camera::CameraView>(cam)
+            .context("camera view")?;
+        // The world point under the pixel centre, on the quad's plane z = 2.
+        let ndc = Vec4::new(
+            (px as f32 + 0.5) / W as f32 * 2.0 - 1.0,
+            1.0 - (py as f32 + 0.5) / H as f32 * 2.0,
+            0.5,
+            1.0,
+        );
+        let far = view.clip_from_world.inverse() * ndc;
+        let dir = (far.truncate() / far.w - view.eye).normalize();
+        let p = view.eye + dir * ((2.0 - view.eye.z) / dir.z);
+
+        let mat_d = kd * map_d;
+        let mat_s = ks * map_s;
+        let mat_g = ke * map_g;
+        let n = -Vec3::Z;
+        let l = light;
+        let refl = -l - 2.0 * n.dot(-l) * n;
+        let v = (view.eye - p).normalize();
+        let diffuse = material.c_d * mat_d * n.dot(l).clamp(0.0, 1.0) * light_color;
+        let specular = material.c_s
+            * mat_s
+            * refl.dot(v).clamp(0.0, 1.0).powf(material.shininess)
+            * light_color;
+        let ambient_term = material.c_a * mat_d * ambient;
+        let glow = material.c_g * mat_g;
+        assert!(
+            specular.x > 0.02,
+            "the setup must show a specular highlight, got {specular}"
+        );
+        let lit = diffuse + specular + ambient_term + glow;
+        assert!(
+            lit.max_element() < 1.0,
+            "the setup must not saturate, got {lit}"
+        );
+
+        for (view_kind, expected) in [
+            (DebugView::Lit, lit),
+            (DebugView::Diffuse, diffuse),
+            (DebugView::Specular, specular),
+            (DebugView::Ambient, ambient_term),
+            (DebugView::Glow, glow),
+            (DebugView::Normals, n * 0.5 + 0.5),
+        ] {
+            app.insert_resource(view_kind);
+            let img = capture(&mut r, &mut app);
+            let got = img.get_pixel(px, py);
+            for c in 0..3 {
+                let want = linear_to_srgb(expected[c]);
+                let diff = (f32::from(got[c]) - want).abs();
+                if diff > 2.0 {
+                    report.push(format!(
+                        "{} {view_kind}: channel {c} is {} but the formula gives {want:.2}",
+                        if textured { "textured" } else { "untextured" },
+                        got[c]
+                    ));
+                }
             }
         }
     }
@@ -477,6 +505,119 @@ fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
         bail!("{}", report.join("\n"));
     }
     Ok(())
+}
+
+/// Where a world point lands in a `W × H` capture seen by `view`.
+fn pixel_of(view: &engine::camera::CameraView, p: Vec3) -> (u32, u32) {
+    let clip = view.clip_from_world * p.extend(1.0);
+    let ndc = clip.truncate() / clip.w;
+    let x = ((ndc.x + 1.0) * 0.5 * W as f32) as u32;
+    let y = ((1.0 - ndc.y) * 0.5 * H as f32) as u32;
+    (x.min(W - 1), y.min(H - 1))
+}
+
+/// A multi-material OBJ with `Kd`-only materials and one `Ke` without `map_Ke`, imported with
+/// `engine::assets` and drawn with `Material::from_imported`: each submesh shows its colour and
+/// the `Ke` one glows. Golden image `tests/golden/four_colors.png`.
+#[test]
+fn kd_only_materials_show_their_colours_and_ke_glows() -> Result<()> {
+    use engine::assets::{ImportOptions, import_obj};
+    let Some(ctx) = gpu("kd_only_materials") else {
+        return Ok(());
+    };
+    let mut r = renderer(&ctx);
+    let obj = Path::new(env!("CARGO_MANIFEST_DIR")).join("fixtures/colors/four_colors.obj");
+    let model = import_obj(&obj, &ImportOptions::default())?;
+    assert_eq!(model.mesh.submeshes.len(), 4, "one submesh per material");
+    let mut app = app();
+    let world = app.world_mut();
+    let mesh = world
+        .resource_mut::<Assets<MeshData>>()
+        .add(model.mesh.clone());
+    let mut names = Vec::new();
+    for (i, sub) in model.mesh.submeshes.iter().enumerate() {
+        let imported = model
+            .materials
+            .get(sub.material)
+            .context("submesh material")?;
+        names.push(imported.name.clone());
+        world.spawn((
+            Mesh::with_submesh(mesh, i as u32),
+            Material::from_imported(imported, None, None, None),
+            Transform::IDENTITY,
+        ));
+    }
+    world.insert_resource(DirectionalLight {
+        direction: Vec3::new(0.3, 0.8, -1.0),
+        color: Vec3::ONE,
+    });
+    world.insert_resource(engine::render::AmbientLight {
+        color: Vec3::splat(0.3),
+    });
+    let cam = camera_at(&mut app, Vec3::new(0.0, 2.5, -7.0), Vec3::ZERO);
+    let img = capture(&mut r, &mut app);
+    if std::env::var("RENDER_TEST_DUMP").is_ok() {
+        img.save("/tmp/four_colors.png")?;
+    }
+    assert_eq!(
+        app.world().resource::<FrameStats>().draw_calls,
+        4,
+        "one draw per submesh"
+    );
+    let view = *app
+        .world()
+        .get::<engine::camera::CameraView>(cam)
+        .context("camera view")?;
+    // The OBJ's cubes sit at x = -3.3, -1.1, 1.1, 3.3 (the importer keeps x); sample the front
+    // face of each, facing the camera at z = -0.5 in engine space.
+    let centres = [-3.3f32, -1.1, 1.1, 3.3].map(|x| pixel_of(&view, Vec3::new(x, 0.0, -0.5)));
+    let px = |i: usize, img: &RgbaImage| {
+        let (x, y) = centres[i];
+        let p = img.get_pixel(x, y);
+        [p[0], p[1], p[2]]
+    };
+    let by_name = |n: &str| names.iter().position(|m| m == n);
+    let red = by_name("red").context("red")?;
+    let green = by_name("green").context("green")?;
+    let blue = by_name("blue").context("blue")?;
+    let lamp = by_name("lamp").context("lamp")?;
+    // Submeshes are in order of first use in the OBJ: red, green, blue, lamp, left to right.
+    assert_eq!([red, green, blue, lamp], [0, 1, 2, 3], "{names:?}");
+    let [r0, g0, b0] = px(red, &img);
+    assert!(
+        r0 > 100 && r0 > 3 * g0 && r0 > 3 * b0,
+        "red cube: {:?}",
+        px(red, &img)
+    );
+    let [r1, g1, b1] = px(green, &img);
+    assert!(
+        g1 > 100 && g1 > 3 * r1 && g1 > 3 * b1,
+        "green cube: {:?}",
+        px(green, &img)
+    );
+    let [r2, g2, b2] = px(blue, &img);
+    assert!(
+        b2 > 100 && b2 > 2 * r2 && b2 > g2,
+        "blue cube: {:?}",
+        px(blue, &img)
+    );
+    let [r3, g3, b3] = px(lamp, &img);
+    assert!(
+        r3 > 150 && g3 > 80 && r3 > g3 && g3 > b3,
+        "glowing lamp: {:?}",
+        px(lamp, &img)
+    );
+    app.insert_resource(DebugView::Glow);
+    let glow = capture(&mut r, &mut app);
+    for i in [red, green, blue] {
+        assert_eq!(px(i, &glow), [0, 0, 0], "no Ke, no glow: cube {}", names[i]);
+    }
+    assert!(
+        px(lamp, &glow)[0] > 150,
+        "Ke alone glows: {:?}",
+        px(lamp, &glow)
+    );
+    check_golden("four_colors", &img)
 }
 
 #[test]

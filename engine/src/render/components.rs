@@ -43,9 +43,14 @@ impl Mesh {
 /// A missing texture samples white, so the colour alone decides. The default colours are white
 /// diffuse, black specular and black glow: a material with no textures and default colours is
 /// matte white. [`Material::from_textures`] sets the specular and glow colours to white for the
-/// maps it is given.
-/// Entities with equal materials (same textures, same constants) share one GPU bind group and
-/// are drawn in one instanced call per mesh.
+/// maps it is given; [`Material::from_imported`] takes an MTL material's factors.
+///
+/// Entities with equal materials (same textures, same constants) are drawn in one instanced
+/// call per mesh. Changing any field at any rate is cheap: the renderer shares one texture bind
+/// group per set of textures and rewrites the constants in place every frame.
+///
+/// Written by game code (and scene loading); read every frame by
+/// [`extract_render_batches`](super::extract_render_batches).
 #[derive(Component, Debug, Clone, Copy, PartialEq)]
 pub struct Material {
     /// Diffuse colour (`mat_d`), sRGB.
@@ -112,8 +117,42 @@ impl Material {
         }
     }
 
-    /// The identity used for batching and for caching the GPU bind group: texture indices and
-    /// the constants' bit patterns.
+    /// A material from an imported MTL material and the textures its maps were loaded as:
+    /// `Kd`, `Ks`, `Ke` become [`Self::diffuse_color`], [`Self::specular_color`],
+    /// [`Self::glow_color`], `Ns` becomes [`Self::shininess`]; the weights are the seed's
+    /// ([`Material::default`]). Pass `None` for a map the MTL does not name (or that failed to
+    /// load): it samples white, so the factor alone decides — a `Kd`-only material is drawn in
+    /// its colour and a `Ke` without `map_Ke` glows. Non-finite factors become 0.
+    ///
+    /// Used by scene loading; game code may then override single fields.
+    pub fn from_imported(
+        imported: &crate::assets::Material,
+        diffuse: Option<Handle<TextureData>>,
+        specular: Option<Handle<TextureData>>,
+        glow: Option<Handle<TextureData>>,
+    ) -> Self {
+        let color = |c: [f32; 3]| Vec3::from(c.map(|v| if v.is_finite() { v } else { 0.0 }));
+        let defaults = Self::default();
+        Self {
+            diffuse,
+            specular,
+            glow,
+            shininess: if imported.shininess.is_finite() {
+                imported.shininess
+            } else {
+                defaults.shininess
+            },
+            diffuse_color: color(imported.diffuse_factor),
+            specular_color: color(imported.specular_factor),
+            glow_color: color(imported.glow_factor),
+            ..defaults
+        }
+    }
+
+    /// The identity used for batching: texture indices and the constants' bit patterns. Two
+    /// entities with equal keys are drawn in one instanced call (per mesh). The GPU side keys
+    /// its texture bind groups by the textures alone and rewrites the constants every frame,
+    /// so a key that changes every frame costs no GPU allocation.
     pub fn key(&self) -> MaterialKey {
         let tex = |h: Option<Handle<TextureData>>| h.map_or(u32::MAX, |h| h.index());
         MaterialKey([

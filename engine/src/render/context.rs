@@ -131,20 +131,6 @@ impl GpuContext {
     pub fn max_texture_dimension(&self) -> u32 {
         self.device.limits().max_texture_dimension_2d
     }
-
-    /// The MSAA sample count used for `format`: 4 where the adapter supports it, else 1.
-    pub fn sample_count_for(&self, format: wgpu::TextureFormat) -> u32 {
-        let flags = self.adapter.get_texture_format_features(format).flags;
-        let depth = self
-            .adapter
-            .get_texture_format_features(super::renderer::DEPTH_FORMAT)
-            .flags;
-        if flags.sample_count_supported(4) && depth.sample_count_supported(4) {
-            4
-        } else {
-            1
-        }
-    }
 }
 
 fn backends_tried() -> String {

@@ -27,6 +27,8 @@ pub struct GpuMesh {
     pub indices: Range<u32>,
     /// Each submesh's index range, clamped to the index count.
     pub submeshes: Vec<Range<u32>>,
+    /// Bytes of both buffers.
+    pub bytes: u64,
 }
 
 impl GpuMesh {
@@ -57,6 +59,7 @@ impl GpuMesh {
             index_buffer,
             indices: 0..count,
             submeshes,
+            bytes: (mesh.vertex_bytes().len() + mesh.index_bytes().len()) as u64,
         })
     }
 

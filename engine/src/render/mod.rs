@@ -36,8 +36,8 @@ pub use batch::{
 };
 pub use components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
 pub use resources::{
-    AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, ShaderError, ShaderStatus,
-    UnknownDebugView,
+    AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, GpuAssetStats,
+    RetainCpuData, ShaderError, ShaderStatus, UnknownDebugView,
 };
 
 #[cfg(feature = "render")]
@@ -49,11 +49,12 @@ pub use error::RenderError;
 #[cfg(feature = "render")]
 pub use gpu_mesh::{GpuMesh, vertex_layout};
 #[cfg(feature = "render")]
-pub use pipeline::{SHADERS, default_shader_dir, validate_wgsl};
-#[cfg(feature = "render")]
-pub use renderer::{
-    DEPTH_FORMAT, FrameUniform, MaterialUniform, RenderTarget, Renderer, RendererConfig,
+pub use pipeline::{
+    BindGroupLayouts, DEPTH_FORMAT, FrameUniform, MaterialUniform, SHADERS, default_shader_dir,
+    sample_count_for, validate_wgsl,
 };
+#[cfg(feature = "render")]
+pub use renderer::{RenderTarget, Renderer, RendererConfig, SWEEP_INTERVAL};
 #[cfg(feature = "render")]
 pub use surface::{Acquired, SurfaceFrame, acquire, render_to_surface, surface_config};
 #[cfg(feature = "render")]
@@ -84,6 +85,8 @@ impl Plugin for RenderPlugin {
             .init_resource::<DebugView>()
             .init_resource::<FrameStats>()
             .init_resource::<ShaderStatus>()
+            .init_resource::<GpuAssetStats>()
+            .init_resource::<RetainCpuData>()
             .init_resource::<RenderBatches>()
             .init_resource::<Assets<MeshData>>()
             .init_resource::<Assets<TextureData>>()

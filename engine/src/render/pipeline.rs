@@ -1,11 +1,172 @@
 //! Shaders and pipelines: sources on disk (hot-reloaded) with embedded fallbacks, CPU validation
 //! with naga, and pipelines rebuilt inside error scopes so a broken edit keeps the last good one.
+//!
+//! Everything a pipeline is built from lives here: the depth format, the bind group layouts and
+//! the uniform structs they describe. The render module is layered one way: `context` (device)
+//! ← `pipeline` (this file) ← `renderer` (uploads, caches, passes) ← `capture` / `surface`.
 use super::batch::InstanceData;
 use super::gpu_mesh::vertex_layout;
 use super::resources::ShaderError;
 use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
+
+/// The depth buffer's format.
+pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
+
+/// Bind group 0, once per frame. Same field order as `Frame` in `shaders/phong.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct FrameUniform {
+    /// `clip_from_view × view_from_world`.
+    pub clip_from_world: [[f32; 4]; 4],
+    /// xyz: the eye; w: 0 (padding).
+    pub eye: [f32; 4],
+    /// xyz: unit direction towards the light; w: 0 (padding).
+    pub light_direction: [f32; 4],
+    /// rgb: light colour; a: 0 (padding).
+    pub light_color: [f32; 4],
+    /// rgb: ambient colour; a: 0 (padding).
+    pub ambient_color: [f32; 4],
+    /// [`DebugView::to_shader_index`](super::DebugView::to_shader_index).
+    pub debug_view: u32,
+    /// Pads the struct to a multiple of 16 bytes, as WGSL lays it out.
+    pub _pad: [u32; 3],
+}
+
+const _: () = assert!(size_of::<FrameUniform>() == 144);
+
+/// Bind group 2's constants, one slot per batch in the renderer's material buffer (read at a
+/// dynamic offset). Same field order as `MaterialConstants` in `shaders/phong.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct MaterialUniform {
+    /// Diffuse weight.
+    pub c_d: f32,
+    /// Specular weight.
+    pub c_s: f32,
+    /// Ambient weight.
+    pub c_a: f32,
+    /// Glow weight.
+    pub c_g: f32,
+    /// Specular exponent.
+    pub shininess: f32,
+    /// Pads to the next 16 bytes (vectors are 16-byte aligned in uniforms).
+    pub _pad: [f32; 3],
+    /// rgb: `Kd`, the diffuse map's factor (linear); a: 0.
+    pub diffuse_color: [f32; 4],
+    /// rgb: `Ks`, the specular map's factor (linear); a: 0.
+    pub specular_color: [f32; 4],
+    /// rgb: `Ke`, the glow map's factor (linear); a: 0.
+    pub glow_color: [f32; 4],
+}
+
+const _: () = assert!(size_of::<MaterialUniform>() == 80);
+
+impl From<&super::components::Material> for MaterialUniform {
+    /// Non-finite values become 0, so a bad slider or file never poisons a whole batch.
+    fn from(m: &super::components::Material) -> Self {
+        let finite = |v: f32| if v.is_finite() { v } else { 0.0 };
+        let color = |c: glam::Vec3| [finite(c.x), finite(c.y), finite(c.z), 0.0];
+        Self {
+            c_d: finite(m.c_d),
+            c_s: finite(m.c_s),
+            c_a: finite(m.c_a),
+            c_g: finite(m.c_g),
+            shininess: finite(m.shininess),
+            _pad: [0.0; 3],
+            diffuse_color: color(m.diffuse_color),
+            specular_color: color(m.specular_color),
+            glow_color: color(m.glow_color),
+        }
+    }
+}
+
+/// The bind group layouts of the Phong pipelines, by update frequency: 0 per frame, 1 per
+/// texture set (diffuse, specular, glow maps and the sampler), 2 the material constants at a
+/// dynamic offset (one slot per batch, rewritten every frame).
+#[derive(Debug)]
+pub struct BindGroupLayouts {
+    /// Group 0: [`FrameUniform`].
+    pub frame: wgpu::BindGroupLayout,
+    /// Group 1: three 2D textures and a filtering sampler.
+    pub textures: wgpu::BindGroupLayout,
+    /// Group 2: [`MaterialUniform`], dynamic offset.
+    pub constants: wgpu::BindGroupLayout,
+}
+
+impl BindGroupLayouts {
+    /// Creates the three layouts.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let uniform = |size: usize, visibility, dynamic| wgpu::BindGroupLayoutEntry {
+            binding: 0,
+            visibility,
+            ty: wgpu::BindingType::Buffer {
+                ty: wgpu::BufferBindingType::Uniform,
+                has_dynamic_offset: dynamic,
+                min_binding_size: wgpu::BufferSize::new(size as u64),
+            },
+            count: None,
+        };
+        let texture_entry = |binding| wgpu::BindGroupLayoutEntry {
+            binding,
+            visibility: wgpu::ShaderStages::FRAGMENT,
+            ty: wgpu::BindingType::Texture {
+                sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                view_dimension: wgpu::TextureViewDimension::D2,
+                multisampled: false,
+            },
+            count: None,
+        };
+        let frame = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("frame bind group layout"),
+            entries: &[uniform(
+                size_of::<FrameUniform>(),
+                wgpu::ShaderStages::VERTEX_FRAGMENT,
+                false,
+            )],
+        });
+        let textures = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("material textures bind group layout"),
+            entries: &[
+                texture_entry(0),
+                texture_entry(1),
+                texture_entry(2),
+                wgpu::BindGroupLayoutEntry {
+                    binding: 3,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let constants = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("material constants bind group layout"),
+            entries: &[uniform(
+                size_of::<MaterialUniform>(),
+                wgpu::ShaderStages::FRAGMENT,
+                true,
+            )],
+        });
+        Self {
+            frame,
+            textures,
+            constants,
+        }
+    }
+}
+
+/// The MSAA sample count used for `format`: 4 where the adapter supports it for both the
+/// colour format and [`DEPTH_FORMAT`], else 1.
+pub fn sample_count_for(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) -> u32 {
+    let flags = adapter.get_texture_format_features(format).flags;
+    let depth = adapter.get_texture_format_features(DEPTH_FORMAT).flags;
+    if flags.sample_count_supported(4) && depth.sample_count_supported(4) {
+        4
+    } else {
+        1
+    }
+}
 
 /// The shaders the engine ships, as `(file name, embedded copy)`.
 pub const SHADERS: &[(&str, &str)] = &[("phong.wgsl", include_str!("../../../shaders/phong.wgsl"))];
@@ -82,6 +243,7 @@ pub struct Pipelines {
     modified: Option<SystemTime>,
     last_poll: Instant,
     module: wgpu::ShaderModule,
+    layouts: BindGroupLayouts,
     layout: wgpu::PipelineLayout,
     variants: HashMap<PipelineKey, wgpu::RenderPipeline>,
     /// Errors of the last (re)build; empty when it succeeded.
@@ -91,13 +253,19 @@ pub struct Pipelines {
 }
 
 impl Pipelines {
-    /// Loads `phong.wgsl` from `dir` (falling back to the embedded copy when the file is
-    /// absent or broken at start-up).
-    pub fn new(
-        device: &wgpu::Device,
-        layout: wgpu::PipelineLayout,
-        dir: Option<PathBuf>,
-    ) -> Result<Self, ShaderError> {
+    /// Creates the bind group layouts and loads `phong.wgsl` from `dir` (falling back to the
+    /// embedded copy when the file is absent or broken at start-up).
+    pub fn new(device: &wgpu::Device, dir: Option<PathBuf>) -> Result<Self, ShaderError> {
+        let layouts = BindGroupLayouts::new(device);
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("phong pipeline layout"),
+            bind_group_layouts: &[
+                Some(&layouts.frame),
+                Some(&layouts.textures),
+                Some(&layouts.constants),
+            ],
+            immediate_size: 0,
+        });
         let (file, embedded) = SHADERS[0];
         let mut errors = Vec::new();
         let mut modified = None;
@@ -127,11 +295,17 @@ impl Pipelines {
             modified,
             last_poll: Instant::now(),
             module,
+            layouts,
             layout,
             variants: HashMap::new(),
             errors,
             generation: 1,
         })
+    }
+
+    /// The bind group layouts the pipelines are built with.
+    pub fn layouts(&self) -> &BindGroupLayouts {
+        &self.layouts
     }
 
     /// The pipeline for `key`, built on first use. `None` only if building it failed (logged,
@@ -334,7 +508,7 @@ fn build_pipeline(
             ..Default::default()
         },
         depth_stencil: Some(wgpu::DepthStencilState {
-            format: super::renderer::DEPTH_FORMAT,
+            format: DEPTH_FORMAT,
             depth_write_enabled: Some(true),
             depth_compare: Some(wgpu::CompareFunction::Less),
             stencil: Default::default(),

@@ -1,81 +1,38 @@
 //! The frame: extract (done by [`extract_render_batches`](super::extract_render_batches) in the
-//! `Render` schedule) -> prepare (uploads, grow-only instance buffer) -> encode (world pass,
-//! cockpit pass) into a `&TextureView` the caller hands in, window and offscreen alike.
+//! `Render` schedule) -> prepare (uploads, material constants, grow-only instance buffer) ->
+//! encode (world pass, cockpit pass) into a `&TextureView` the caller hands in, window and
+//! offscreen alike.
+//!
+//! GPU copies of assets are live: meshes and textures are keyed by handle and
+//! [`Assets::generation`], so a replaced asset is uploaded again (the old copy dropped) the next
+//! frame it is drawn; texture bind groups are keyed by the three textures only; the material
+//! constants of every batch are rewritten each frame into one buffer read at dynamic offsets.
+//! What no entity uses any more, or what was removed from its [`Assets`], is freed by a sweep
+//! that runs at most every [`SWEEP_INTERVAL`] frames (or on [`Renderer::free_unused`]).
 use super::batch::{RenderBatches, RenderLayer};
-use super::components::{Material, MaterialKey};
+use super::components::{Material, Mesh};
 use super::context::GpuContext;
 use super::error::RenderError;
 use super::gpu_mesh::GpuMesh;
 use super::passes::{self, ColorTarget, DrawItem, PassInputs};
-use super::pipeline::{PipelineKey, Pipelines, default_shader_dir};
+use super::pipeline::{
+    DEPTH_FORMAT, FrameUniform, MaterialUniform, PipelineKey, Pipelines, default_shader_dir,
+    sample_count_for,
+};
 use super::resources::{
-    AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, ShaderStatus,
+    AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, GpuAssetStats,
+    RetainCpuData, ShaderStatus,
 };
 use super::texture::GpuTexture;
-use crate::assets::{Assets, Handle, MeshData, TextureData, TextureRole};
+use crate::assets::{Assets, Handle, MeshData, TextureData};
 use bevy_ecs::world::World;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::PathBuf;
 use std::time::Instant;
 
-/// The depth buffer's format.
-pub const DEPTH_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Depth32Float;
-
-/// Bind group 0, once per frame. Same field order as `Frame` in `shaders/phong.wgsl`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct FrameUniform {
-    /// `clip_from_view × view_from_world`.
-    pub clip_from_world: [[f32; 4]; 4],
-    /// xyz: the eye; w: 0 (padding).
-    pub eye: [f32; 4],
-    /// xyz: unit direction towards the light; w: 0 (padding).
-    pub light_direction: [f32; 4],
-    /// rgb: light colour; a: 0 (padding).
-    pub light_color: [f32; 4],
-    /// rgb: ambient colour; a: 0 (padding).
-    pub ambient_color: [f32; 4],
-    /// [`DebugView::to_shader_index`].
-    pub debug_view: u32,
-    /// Pads the struct to a multiple of 16 bytes, as WGSL lays it out.
-    pub _pad: [u32; 3],
-}
-
-const _: () = assert!(size_of::<FrameUniform>() == 144);
-
-/// Bind group 1's constants. Same field order as `MaterialConstants` in `shaders/phong.wgsl`.
-#[repr(C)]
-#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
-pub struct MaterialUniform {
-    /// Diffuse weight.
-    pub c_d: f32,
-    /// Specular weight.
-    pub c_s: f32,
-    /// Ambient weight.
-    pub c_a: f32,
-    /// Glow weight.
-    pub c_g: f32,
-    /// Specular exponent.
-    pub shininess: f32,
-    /// Pads to 32 bytes (uniform structs are sized in multiples of 16).
-    pub _pad: [f32; 3],
-}
-
-const _: () = assert!(size_of::<MaterialUniform>() == 32);
-
-impl From<&Material> for MaterialUniform {
-    fn from(m: &Material) -> Self {
-        let finite = |v: f32| if v.is_finite() { v } else { 0.0 };
-        Self {
-            c_d: finite(m.c_d),
-            c_s: finite(m.c_s),
-            c_a: finite(m.c_a),
-            c_g: finite(m.c_g),
-            shininess: finite(m.shininess),
-            _pad: [0.0; 3],
-        }
-    }
-}
+/// Frames between two sweeps of GPU assets that were not drawn (at most; no sweep runs while
+/// everything resident is drawn every frame).
+pub const SWEEP_INTERVAL: u64 = 60;
 
 /// A colour target the renderer draws into: a window's surface view or an offscreen texture.
 #[derive(Debug, Clone, Copy)]
@@ -111,9 +68,30 @@ struct FrameTargets {
     msaa: Option<wgpu::TextureView>,
 }
 
+/// A GPU copy of an asset: the asset generation it was made from and the last frame it was
+/// drawn.
 #[derive(Debug)]
-struct GpuMaterial {
+struct Resident<T> {
+    generation: u32,
+    last_used: u64,
+    gpu: T,
+}
+
+/// The textures of a texture bind group: (handle index, generation) of the diffuse, specular and
+/// glow maps; `NO_TEXTURE` where the material has none (the white fallback).
+type TextureSetKey = [(u32, u32); 3];
+
+const NO_TEXTURE: (u32, u32) = (u32::MAX, 0);
+
+/// The material constants: one [`MaterialUniform`] slot per batch, `stride` bytes apart (the
+/// device's dynamic-offset alignment), rewritten every frame; grows, never shrinks.
+#[derive(Debug)]
+struct MaterialSlots {
+    buffer: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
+    capacity: u32,
+    stride: u64,
+    staging: Vec<u8>,
 }
 
 /// Draws the extracted frame. Owns every GPU object except the target.
@@ -123,13 +101,22 @@ pub struct Renderer {
     config: RendererConfig,
     frame_buffer: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
-    material_layout: wgpu::BindGroupLayout,
     sampler: wgpu::Sampler,
     pipelines: Pipelines,
-    meshes: HashMap<Handle<MeshData>, Option<GpuMesh>>,
-    textures: HashMap<Handle<TextureData>, GpuTexture>,
-    fallbacks: [GpuTexture; 3],
-    materials: HashMap<MaterialKey, GpuMaterial>,
+    /// `None`: a mesh without triangles (never drawn).
+    meshes: HashMap<Handle<MeshData>, Resident<Option<GpuMesh>>>,
+    textures: HashMap<Handle<TextureData>, Resident<GpuTexture>>,
+    /// What a missing map samples: 1×1 white, so the material's colour alone decides.
+    white: GpuTexture,
+    texture_sets: HashMap<TextureSetKey, Resident<wgpu::BindGroup>>,
+    material_slots: MaterialSlots,
+    /// Frames drawn so far (the clock of `Resident::last_used`).
+    frame: u64,
+    last_sweep: u64,
+    /// Assets found released (no CPU data) with no GPU copy, warned about once each.
+    warned_released: HashSet<(bool, u32, u32)>,
+    pending_meshes: Vec<Handle<MeshData>>,
+    pending_textures: Vec<Handle<TextureData>>,
     instance_buffer: Option<wgpu::Buffer>,
     instance_capacity: u64,
     targets: Option<FrameTargets>,
@@ -137,65 +124,48 @@ pub struct Renderer {
     reported_errors: usize,
 }
 
+impl MaterialSlots {
+    fn new(
+        device: &wgpu::Device,
+        layout: &wgpu::BindGroupLayout,
+        capacity: u32,
+        stride: u64,
+    ) -> Self {
+        let buffer = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("material constants"),
+            size: u64::from(capacity) * stride,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("material constants bind group"),
+            layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &buffer,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(size_of::<MaterialUniform>() as u64),
+                }),
+            }],
+        });
+        Self {
+            buffer,
+            bind_group,
+            capacity,
+            stride,
+            staging: Vec::new(),
+        }
+    }
+}
+
 impl Renderer {
     /// Creates the layouts, the per-frame buffer and the Phong pipelines' shader module.
     pub fn new(ctx: &GpuContext, config: RendererConfig) -> Result<Self, RenderError> {
         let device = &ctx.device;
-        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-            label: Some("frame bind group layout"),
-            entries: &[wgpu::BindGroupLayoutEntry {
-                binding: 0,
-                visibility: wgpu::ShaderStages::VERTEX_FRAGMENT,
-                ty: wgpu::BindingType::Buffer {
-                    ty: wgpu::BufferBindingType::Uniform,
-                    has_dynamic_offset: false,
-                    min_binding_size: wgpu::BufferSize::new(size_of::<FrameUniform>() as u64),
-                },
-                count: None,
-            }],
-        });
-        let texture_entry = |binding| wgpu::BindGroupLayoutEntry {
-            binding,
-            visibility: wgpu::ShaderStages::FRAGMENT,
-            ty: wgpu::BindingType::Texture {
-                sample_type: wgpu::TextureSampleType::Float { filterable: true },
-                view_dimension: wgpu::TextureViewDimension::D2,
-                multisampled: false,
-            },
-            count: None,
-        };
-        let material_layout =
-            device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
-                label: Some("material bind group layout"),
-                entries: &[
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 0,
-                        visibility: wgpu::ShaderStages::FRAGMENT,
-                        ty: wgpu::BindingType::Buffer {
-                            ty: wgpu::BufferBindingType::Uniform,
-                            has_dynamic_offset: false,
-                            min_binding_size: wgpu::BufferSize::new(
-                                size_of::<MaterialUniform>() as u64
-                            ),
-                        },
-                        count: None,
-                    },
-                    texture_entry(1),
-                    texture_entry(2),
-                    texture_entry(3),
-                    wgpu::BindGroupLayoutEntry {
-                        binding: 4,
-                        visibility: wgpu::ShaderStages::FRAGMENT,
-                        ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
-                        count: None,
-                    },
-                ],
-            });
-        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
-            label: Some("phong pipeline layout"),
-            bind_group_layouts: &[Some(&frame_layout), Some(&material_layout)],
-            immediate_size: 0,
-        });
+        let dir = config.shader_dir.clone().or_else(default_shader_dir);
+        let pipelines = Pipelines::new(device, dir)?;
+        let layouts = pipelines.layouts();
         let frame_buffer = device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("frame uniform"),
             size: size_of::<FrameUniform>() as u64,
@@ -204,7 +174,7 @@ impl Renderer {
         });
         let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
             label: Some("frame bind group"),
-            layout: &frame_layout,
+            layout: &layouts.frame,
             entries: &[wgpu::BindGroupEntry {
                 binding: 0,
                 resource: frame_buffer.as_entire_binding(),
@@ -220,28 +190,33 @@ impl Renderer {
             mipmap_filter: wgpu::MipmapFilterMode::Linear,
             ..Default::default()
         });
-        let fallback = |role: TextureRole, label: &str| {
-            GpuTexture::upload(device, &ctx.queue, &TextureData::fallback(role), label)
-        };
-        let fallbacks = [
-            fallback(TextureRole::Diffuse, "fallback diffuse texture"),
-            fallback(TextureRole::Specular, "fallback specular texture"),
-            fallback(TextureRole::Glow, "fallback glow texture"),
-        ];
-        let dir = config.shader_dir.clone().or_else(default_shader_dir);
-        let pipelines = Pipelines::new(device, layout, dir)?;
+        let white = GpuTexture::solid(
+            device,
+            &ctx.queue,
+            [255; 4],
+            wgpu::TextureFormat::Rgba8UnormSrgb,
+            "white fallback texture",
+        );
+        let align = u64::from(device.limits().min_uniform_buffer_offset_alignment.max(1));
+        let stride = (size_of::<MaterialUniform>() as u64).div_ceil(align) * align;
+        let material_slots = MaterialSlots::new(device, &layouts.constants, 16, stride);
         Ok(Self {
             ctx: ctx.clone(),
             config,
             frame_buffer,
             frame_bind_group,
-            material_layout,
             sampler,
             pipelines,
             meshes: HashMap::new(),
             textures: HashMap::new(),
-            fallbacks,
-            materials: HashMap::new(),
+            white,
+            texture_sets: HashMap::new(),
+            material_slots,
+            frame: 0,
+            last_sweep: 0,
+            warned_released: HashSet::new(),
+            pending_meshes: Vec::new(),
+            pending_textures: Vec::new(),
             instance_buffer: None,
             instance_capacity: 0,
             targets: None,
@@ -272,22 +247,41 @@ impl Renderer {
         self.instance_capacity
     }
 
-    /// Forgets every uploaded mesh, texture and material (call after replacing assets).
-    pub fn clear_gpu_assets(&mut self) {
-        self.meshes.clear();
-        self.textures.clear();
-        self.materials.clear();
+    /// What this renderer holds on the GPU for the scene's assets now (also written to the
+    /// [`GpuAssetStats`] resource after every frame).
+    pub fn gpu_assets(&self) -> GpuAssetStats {
+        let meshes = self.meshes.values().filter_map(|r| r.gpu.as_ref());
+        GpuAssetStats {
+            meshes: meshes.clone().count() as u32,
+            textures: self.textures.len() as u32,
+            texture_sets: self.texture_sets.len() as u32,
+            material_slots: self.material_slots.capacity,
+            mesh_bytes: meshes.map(|m| m.bytes).sum(),
+            texture_bytes: self.textures.values().map(|t| t.gpu.bytes).sum(),
+            material_bytes: self.material_slots.buffer.size(),
+        }
+    }
+
+    /// Frees now, without waiting for the next sweep, every GPU mesh, texture and texture bind
+    /// group that no entity of `world` uses, whose asset was removed from its [`Assets`] or
+    /// replaced since it was uploaded. A mesh or texture whose CPU data was released after
+    /// upload (see [`RetainCpuData`]) stays while it is in its [`Assets`], used or not: its GPU
+    /// copy is the only one left; remove the asset to free it.
+    pub fn free_unused(&mut self, world: &mut World) {
+        self.sweep(world);
     }
 
     /// Records this frame into `encoder`, drawing into `target`: the world pass, then the
     /// cockpit pass. The caller submits the encoder (and may record an overlay into the same
-    /// encoder first, e.g. egui into the surface's linear view). Writes [`FrameStats`] and
-    /// [`ShaderStatus`].
+    /// encoder first, e.g. egui into the surface's linear view). Writes [`FrameStats`],
+    /// [`GpuAssetStats`] and [`ShaderStatus`].
     ///
     /// Reads [`RenderBatches`] (filled in `Render` by
     /// [`extract_render_batches`](super::extract_render_batches)), [`Assets<MeshData>`],
-    /// [`Assets<TextureData>`], [`DirectionalLight`], [`AmbientLight`], [`ClearColor`],
-    /// [`DebugView`].
+    /// [`Assets<TextureData>`] (and releases the CPU data of what it uploads, see
+    /// [`RetainCpuData`]), [`DirectionalLight`], [`AmbientLight`], [`ClearColor`],
+    /// [`DebugView`]; every [`SWEEP_INTERVAL`] frames at most, the `Mesh` and `Material` of
+    /// every entity, to free what none uses.
     pub fn render(
         &mut self,
         world: &mut World,
@@ -312,7 +306,7 @@ impl Renderer {
         let samples = self
             .config
             .samples
-            .unwrap_or_else(|| self.ctx.sample_count_for(target.format));
+            .unwrap_or_else(|| sample_count_for(&self.ctx.adapter, target.format));
         self.ensure_targets(target, samples);
         let keys = [wgpu::FrontFace::Cw, wgpu::FrontFace::Ccw].map(|front_face| PipelineKey {
             format: target.format,
@@ -322,25 +316,48 @@ impl Renderer {
         for key in keys {
             self.pipelines.get(&self.ctx.device, key);
         }
-        let batches = world
-            .get_resource::<RenderBatches>()
-            .ok_or(RenderError::MissingRenderPlugin)?;
-        let mesh_assets = world.get_resource::<Assets<MeshData>>();
-        let texture_assets = world.get_resource::<Assets<TextureData>>();
+        if !world.contains_resource::<RenderBatches>() {
+            return Err(RenderError::MissingRenderPlugin);
+        }
+        self.frame += 1;
+        // 1. Which meshes and textures need (re)uploading: never seen, or replaced.
+        self.find_pending(world);
+        // 2. Upload them, releasing CPU copies nobody asked to keep.
+        self.upload_pending(world);
+        let Some(batches) = world.get_resource::<RenderBatches>() else {
+            return Err(RenderError::MissingRenderPlugin);
+        };
         self.write_frame_uniform(world, batches);
         let camera_present = batches.camera.is_some();
-
-        // Uploads: meshes, textures, materials, instances.
-        for batch in &batches.batches {
-            let mesh = batch.key.mesh;
-            if !self.meshes.contains_key(&mesh) {
-                let gpu = mesh_assets.and_then(|a| a.get(mesh)).and_then(|m| {
-                    GpuMesh::upload(&self.ctx.device, m, &format!("mesh {}", mesh.index()))
-                });
-                self.meshes.insert(mesh, gpu);
+        // 3. Texture bind groups and this frame's material constants, one slot per batch.
+        self.ensure_material_slots(batches.batches.len());
+        let stride = self.material_slots.stride as usize;
+        self.material_slots.staging.clear();
+        self.material_slots
+            .staging
+            .resize(batches.batches.len() * stride, 0);
+        let texture_assets = world.get_resource::<Assets<TextureData>>();
+        let mut set_keys = Vec::with_capacity(batches.batches.len());
+        for (i, batch) in batches.batches.iter().enumerate() {
+            let constants = MaterialUniform::from(&batch.material);
+            let at = i * stride;
+            if let Some(dst) = self
+                .material_slots
+                .staging
+                .get_mut(at..at + size_of::<MaterialUniform>())
+            {
+                dst.copy_from_slice(bytemuck::bytes_of(&constants));
             }
-            self.ensure_material(&batch.material, texture_assets);
+            set_keys.push(self.ensure_texture_set(&batch.material, texture_assets));
         }
+        if !self.material_slots.staging.is_empty() {
+            self.ctx.queue.write_buffer(
+                &self.material_slots.buffer,
+                0,
+                &self.material_slots.staging,
+            );
+        }
+        // 4. Instances.
         let count = batches.instances.len() as u64;
         if count > 0 {
             if count > self.instance_capacity {
@@ -368,11 +385,18 @@ impl Renderer {
         let mut cockpit_items = Vec::new();
         let mut triangles = 0u64;
         if camera_present {
-            for batch in &batches.batches {
-                let Some(Some(mesh)) = self.meshes.get(&batch.key.mesh) else {
+            for (i, batch) in batches.batches.iter().enumerate() {
+                let Some(Resident {
+                    gpu: Some(mesh), ..
+                }) = self.meshes.get(&batch.key.mesh)
+                else {
                     continue;
                 };
-                let Some(material) = self.materials.get(&batch.key.material) else {
+                let Some(textures) = set_keys
+                    .get(i)
+                    .and_then(|k| self.texture_sets.get(k))
+                    .map(|r| &r.gpu)
+                else {
                     continue;
                 };
                 let Some(pipeline) = self.pipelines.cached(keys[usize::from(batch.key.mirrored)])
@@ -387,7 +411,8 @@ impl Renderer {
                     u64::from(indices.len() as u32 / 3) * u64::from(batch.instances.len() as u32);
                 let item = DrawItem {
                     pipeline,
-                    material: &material.bind_group,
+                    textures,
+                    constants_offset: (i * stride) as u32,
                     mesh,
                     indices,
                     instances: batch.instances.clone(),
@@ -400,6 +425,7 @@ impl Renderer {
         }
         let inputs = PassInputs {
             frame: &self.frame_bind_group,
+            constants: &self.material_slots.bind_group,
             instances: self.instance_buffer.as_ref().filter(|_| count > 0),
             one_draw_per_instance: self.config.one_draw_per_instance,
         };
@@ -439,6 +465,20 @@ impl Renderer {
             stats.triangles = triangles;
             stats.prepare = prepare;
             stats.encode = encode;
+        }
+        let mut assets = self.gpu_assets();
+        match world.get_resource_mut::<GpuAssetStats>() {
+            Some(mut stats) => {
+                if *stats != assets {
+                    *stats = assets;
+                }
+            }
+            None => world.insert_resource(assets),
+        }
+        if self.frame >= self.last_sweep + SWEEP_INTERVAL && self.has_undrawn() {
+            self.sweep(world);
+            assets = self.gpu_assets();
+            world.insert_resource(assets);
         }
         if self.reported_generation != self.pipelines.generation
             || self.reported_errors != self.pipelines.errors.len()
@@ -485,77 +525,274 @@ impl Renderer {
             .write_buffer(&self.frame_buffer, 0, bytemuck::bytes_of(&uniform));
     }
 
-    fn ensure_texture(
-        &mut self,
-        handle: Option<Handle<TextureData>>,
-        assets: Option<&Assets<TextureData>>,
-    ) {
-        let Some(h) = handle else { return };
-        if self.textures.contains_key(&h) {
+    /// Fills `pending_meshes` / `pending_textures` with what this frame draws that has no GPU
+    /// copy of the asset's current generation; marks the rest as used this frame.
+    fn find_pending(&mut self, world: &World) {
+        self.pending_meshes.clear();
+        self.pending_textures.clear();
+        let Some(batches) = world.get_resource::<RenderBatches>() else {
             return;
-        }
-        if let Some(data) = assets.and_then(|a| a.get(h)) {
-            let tex = GpuTexture::upload(
-                &self.ctx.device,
-                &self.ctx.queue,
-                data,
-                &format!("texture {}", h.index()),
-            );
-            self.textures.insert(h, tex);
+        };
+        let mesh_assets = world.get_resource::<Assets<MeshData>>();
+        let texture_assets = world.get_resource::<Assets<TextureData>>();
+        let frame = self.frame;
+        for batch in &batches.batches {
+            let h = batch.key.mesh;
+            let generation = mesh_assets.and_then(|a| a.generation(h));
+            match (self.meshes.get_mut(&h), generation) {
+                (Some(r), Some(g)) if r.generation == g => r.last_used = frame,
+                (_, Some(_)) => {
+                    if !self.pending_meshes.contains(&h) {
+                        self.pending_meshes.push(h);
+                    }
+                }
+                (_, None) => {}
+            }
+            let m = &batch.material;
+            for t in [m.diffuse, m.specular, m.glow].into_iter().flatten() {
+                let generation = texture_assets.and_then(|a| a.generation(t));
+                match (self.textures.get_mut(&t), generation) {
+                    (Some(r), Some(g)) if r.generation == g => r.last_used = frame,
+                    (_, Some(_)) => {
+                        if !self.pending_textures.contains(&t) {
+                            self.pending_textures.push(t);
+                        }
+                    }
+                    (_, None) => {}
+                }
+            }
         }
     }
 
-    fn ensure_material(&mut self, material: &Material, assets: Option<&Assets<TextureData>>) {
-        let key = material.key();
-        if self.materials.contains_key(&key) {
+    /// Uploads the pending meshes and textures (dropping the copies of older generations) and
+    /// releases their CPU data unless [`RetainCpuData`] keeps it.
+    fn upload_pending(&mut self, world: &mut World) {
+        if self.pending_meshes.is_empty() && self.pending_textures.is_empty() {
             return;
         }
-        for h in [material.diffuse, material.specular, material.glow] {
-            self.ensure_texture(h, assets);
+        let retain = world
+            .get_resource::<RetainCpuData>()
+            .cloned()
+            .unwrap_or_default();
+        let frame = self.frame;
+        if let Some(mut assets) = world.get_resource_mut::<Assets<MeshData>>() {
+            for h in std::mem::take(&mut self.pending_meshes) {
+                let Some(generation) = assets.generation(h) else {
+                    continue;
+                };
+                let Some(data) = assets.get_mut(h) else {
+                    continue;
+                };
+                if data.is_released() {
+                    if self.warned_released.insert((true, h.index(), generation)) {
+                        log::warn!(
+                            "mesh {} has no CPU data to upload (released by another renderer?); \
+                             list it in RetainCpuData to keep it",
+                            h.index()
+                        );
+                    }
+                    continue;
+                }
+                let gpu = GpuMesh::upload(&self.ctx.device, data, &format!("mesh {}", h.index()));
+                if gpu.is_some() && !retain.keeps_mesh(h) {
+                    data.release_cpu_data();
+                }
+                // Replaces (and so frees) the copy of an older generation.
+                self.meshes.insert(
+                    h,
+                    Resident {
+                        generation,
+                        last_used: frame,
+                        gpu,
+                    },
+                );
+            }
         }
-        let view = |h: Option<Handle<TextureData>>, fallback: usize| {
-            h.and_then(|h| self.textures.get(&h))
-                .map_or(&self.fallbacks[fallback].view, |t| &t.view)
-        };
-        let constants = MaterialUniform::from(material);
-        let buffer = wgpu::util::DeviceExt::create_buffer_init(
-            &self.ctx.device,
-            &wgpu::util::BufferInitDescriptor {
-                label: Some("material constants"),
-                contents: bytemuck::bytes_of(&constants),
-                usage: wgpu::BufferUsages::UNIFORM,
-            },
+        if let Some(mut assets) = world.get_resource_mut::<Assets<TextureData>>() {
+            for h in std::mem::take(&mut self.pending_textures) {
+                let Some(generation) = assets.generation(h) else {
+                    continue;
+                };
+                let Some(data) = assets.get_mut(h) else {
+                    continue;
+                };
+                if data.is_released() {
+                    if self.warned_released.insert((false, h.index(), generation)) {
+                        log::warn!(
+                            "texture {} has no CPU data to upload (released by another \
+                             renderer?); list it in RetainCpuData to keep it",
+                            h.index()
+                        );
+                    }
+                    continue;
+                }
+                let gpu = GpuTexture::upload(
+                    &self.ctx.device,
+                    &self.ctx.queue,
+                    data,
+                    &format!("texture {}", h.index()),
+                );
+                if !retain.keeps_texture(h) {
+                    data.release_cpu_data();
+                }
+                let replaced = self
+                    .textures
+                    .insert(
+                        h,
+                        Resident {
+                            generation,
+                            last_used: frame,
+                            gpu,
+                        },
+                    )
+                    .is_some();
+                if replaced {
+                    // Bind groups of the old generation hold the old texture alive: drop them.
+                    let index = h.index();
+                    self.texture_sets
+                        .retain(|key, _| key.iter().all(|&(i, _)| i != index));
+                }
+            }
+        }
+        let held = self.gpu_assets();
+        log::info!(
+            "GPU assets: {} meshes ({:.1} MB), {} textures ({:.1} MB), {} texture sets, {} \
+             material slots; {:.1} MB in all",
+            held.meshes,
+            held.mesh_bytes as f64 / 1e6,
+            held.textures,
+            held.texture_bytes as f64 / 1e6,
+            held.texture_sets,
+            held.material_slots,
+            held.total_bytes() as f64 / 1e6
         );
+    }
+
+    /// The texture bind group of `material`'s maps, created on first use; marks it used.
+    fn ensure_texture_set(
+        &mut self,
+        material: &Material,
+        assets: Option<&Assets<TextureData>>,
+    ) -> TextureSetKey {
+        let frame = self.frame;
+        let resident = |h: Option<Handle<TextureData>>| {
+            let h = h?;
+            let r = self.textures.get(&h)?;
+            // A texture removed from its Assets, or replaced but not yet uploaded, is not used.
+            (assets.and_then(|a| a.generation(h)) == Some(r.generation)).then_some((h, r))
+        };
+        let maps = [material.diffuse, material.specular, material.glow].map(resident);
+        let key = maps.map(|m| m.map_or(NO_TEXTURE, |(h, r)| (h.index(), r.generation)));
+        if let Some(r) = self.texture_sets.get_mut(&key) {
+            r.last_used = frame;
+            return key;
+        }
+        let view = |i: usize| maps[i].map_or(&self.white.view, |(_, r)| &r.gpu.view);
         let bind_group = self
             .ctx
             .device
             .create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("material bind group"),
-                layout: &self.material_layout,
+                label: Some("material textures bind group"),
+                layout: &self.pipelines.layouts().textures,
                 entries: &[
                     wgpu::BindGroupEntry {
                         binding: 0,
-                        resource: buffer.as_entire_binding(),
+                        resource: wgpu::BindingResource::TextureView(view(0)),
                     },
                     wgpu::BindGroupEntry {
                         binding: 1,
-                        resource: wgpu::BindingResource::TextureView(view(material.diffuse, 0)),
+                        resource: wgpu::BindingResource::TextureView(view(1)),
                     },
                     wgpu::BindGroupEntry {
                         binding: 2,
-                        resource: wgpu::BindingResource::TextureView(view(material.specular, 1)),
+                        resource: wgpu::BindingResource::TextureView(view(2)),
                     },
                     wgpu::BindGroupEntry {
                         binding: 3,
-                        resource: wgpu::BindingResource::TextureView(view(material.glow, 2)),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
                         resource: wgpu::BindingResource::Sampler(&self.sampler),
                     },
                 ],
             });
-        self.materials.insert(key, GpuMaterial { bind_group });
+        self.texture_sets.insert(
+            key,
+            Resident {
+                generation: 0,
+                last_used: frame,
+                gpu: bind_group,
+            },
+        );
+        key
+    }
+
+    /// Grows the material constants buffer to hold `batches` slots (powers of two).
+    fn ensure_material_slots(&mut self, batches: usize) {
+        let needed = u32::try_from(batches).unwrap_or(u32::MAX);
+        if needed <= self.material_slots.capacity {
+            return;
+        }
+        let capacity = needed.next_power_of_two();
+        let stride = self.material_slots.stride;
+        self.material_slots = MaterialSlots::new(
+            &self.ctx.device,
+            &self.pipelines.layouts().constants,
+            capacity,
+            stride,
+        );
+    }
+
+    /// Whether something resident was not drawn this frame (only then can a sweep free
+    /// anything).
+    fn has_undrawn(&self) -> bool {
+        let frame = self.frame;
+        self.meshes.values().any(|r| r.last_used != frame)
+            || self.textures.values().any(|r| r.last_used != frame)
+            || self.texture_sets.values().any(|r| r.last_used != frame)
+    }
+
+    /// Frees what no entity uses, what left its [`Assets`] and older generations; texture bind
+    /// groups not drawn for [`SWEEP_INTERVAL`] frames, or holding a freed texture.
+    fn sweep(&mut self, world: &mut World) {
+        self.last_sweep = self.frame;
+        let mut used_meshes = HashSet::new();
+        let mut used_textures = HashSet::new();
+        let mut query = world.query::<(&Mesh, &Material)>();
+        for (mesh, material) in query.iter(world) {
+            used_meshes.insert(mesh.mesh);
+            for t in [material.diffuse, material.specular, material.glow]
+                .into_iter()
+                .flatten()
+            {
+                used_textures.insert(t);
+            }
+        }
+        let mesh_assets = world.get_resource::<Assets<MeshData>>();
+        self.meshes.retain(|h, r| {
+            let Some(asset) = mesh_assets.and_then(|a| a.get(*h)) else {
+                return false;
+            };
+            let current = mesh_assets.and_then(|a| a.generation(*h)) == Some(r.generation);
+            current && (used_meshes.contains(h) || asset.is_released())
+        });
+        let texture_assets = world.get_resource::<Assets<TextureData>>();
+        self.textures.retain(|h, r| {
+            let Some(asset) = texture_assets.and_then(|a| a.get(*h)) else {
+                return false;
+            };
+            let current = texture_assets.and_then(|a| a.generation(*h)) == Some(r.generation);
+            current && (used_textures.contains(h) || asset.is_released())
+        });
+        let frame = self.frame;
+        let textures = &self.textures;
+        self.texture_sets.retain(|key, r| {
+            frame.saturating_sub(r.last_used) < SWEEP_INTERVAL
+                && key.iter().all(|&(i, g)| {
+                    (i, g) == NO_TEXTURE
+                        || textures
+                            .iter()
+                            .any(|(h, t)| h.index() == i && t.generation == g)
+                })
+        });
+        self.warned_released.clear();
     }
 
     fn ensure_targets(&mut self, target: &RenderTarget<'_>, samples: u32) {

@@ -1,4 +1,5 @@
 //! Global render settings and per-frame reports.
+use crate::assets::{Handle, MeshData, TextureData};
 use bevy_ecs::resource::Resource;
 use glam::{Vec3, Vec4};
 use std::{fmt, str::FromStr, time::Duration};
@@ -163,6 +164,67 @@ pub struct FrameStats {
     pub prepare: Duration,
     /// CPU time of recording the passes.
     pub encode: Duration,
+}
+
+/// What the renderer holds on the GPU for the scene's assets, as of the last frame it drew.
+/// Written by the renderer after each frame (also returned by `Renderer::gpu_assets`); read by
+/// tests and by the game's panel. Every count stays bounded however often materials change:
+/// meshes and textures follow the assets entities use, texture sets the distinct combinations of
+/// maps drawn recently, material slots the largest number of batches in one frame.
+#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct GpuAssetStats {
+    /// Meshes uploaded (vertex and index buffer each).
+    pub meshes: u32,
+    /// Textures uploaded, with their mip chains (the renderer's three fallbacks not counted).
+    pub textures: u32,
+    /// Texture bind groups, one per (diffuse, specular, glow) combination in use.
+    pub texture_sets: u32,
+    /// Slots of the material constants buffer (one per batch of the busiest frame so far).
+    pub material_slots: u32,
+    /// Bytes of the meshes' vertex and index buffers.
+    pub mesh_bytes: u64,
+    /// Bytes of the textures' texels, every mip level included.
+    pub texture_bytes: u64,
+    /// Bytes of the material constants buffer.
+    pub material_bytes: u64,
+}
+
+impl GpuAssetStats {
+    /// Mesh, texture and material bytes together.
+    pub fn total_bytes(&self) -> u64 {
+        self.mesh_bytes + self.texture_bytes + self.material_bytes
+    }
+}
+
+/// Which assets keep their CPU copy (vertices and indices, texels) after the renderer uploaded
+/// them. By default nothing is kept: once a mesh or texture is on the GPU its CPU data is
+/// released ([`MeshData::release_cpu_data`](crate::assets::MeshData::release_cpu_data),
+/// [`TextureData::release_cpu_data`](crate::assets::TextureData::release_cpu_data)); bounds,
+/// submesh ranges and sizes stay, so culling, batching and scene code keep working. Code that
+/// reads vertices or texels after the first frame (tools, picking on triangles, CPU effects)
+/// lists the assets here, or sets `all`.
+///
+/// Written by game code (usually at start-up); read by the renderer when it uploads.
+#[derive(Resource, Debug, Clone, Default, PartialEq, Eq)]
+pub struct RetainCpuData {
+    /// Keep every asset's CPU copy.
+    pub all: bool,
+    /// Meshes that keep their vertices and indices.
+    pub meshes: std::collections::HashSet<Handle<MeshData>>,
+    /// Textures that keep their texels.
+    pub textures: std::collections::HashSet<Handle<TextureData>>,
+}
+
+impl RetainCpuData {
+    /// Whether `mesh` keeps its CPU copy.
+    pub fn keeps_mesh(&self, mesh: Handle<MeshData>) -> bool {
+        self.all || self.meshes.contains(&mesh)
+    }
+
+    /// Whether `texture` keeps its CPU copy.
+    pub fn keeps_texture(&self, texture: Handle<TextureData>) -> bool {
+        self.all || self.textures.contains(&texture)
+    }
 }
 
 /// A shader compile or validation error, with where it is.

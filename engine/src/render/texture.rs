@@ -9,6 +9,8 @@ pub struct GpuTexture {
     pub texture: wgpu::Texture,
     /// A view of every mip.
     pub view: wgpu::TextureView,
+    /// Bytes of texels uploaded, every mip level included.
+    pub bytes: u64,
 }
 
 impl GpuTexture {
@@ -86,7 +88,12 @@ impl GpuTexture {
             label: Some(label),
             ..Default::default()
         });
-        Self { texture, view }
+        let bytes = mips.iter().take(count).map(|m| m.data.len() as u64).sum();
+        Self {
+            texture,
+            view,
+            bytes,
+        }
     }
 
     /// A 1×1 texture of one colour.

@@ -11,8 +11,10 @@ use std::ops::Range;
 pub struct DrawItem<'a> {
     /// The pipeline (front face per winding).
     pub pipeline: &'a wgpu::RenderPipeline,
-    /// Bind group 1.
-    pub material: &'a wgpu::BindGroup,
+    /// Bind group 1: the material's textures.
+    pub textures: &'a wgpu::BindGroup,
+    /// The batch's slot in the material constants buffer (bind group 2's dynamic offset).
+    pub constants_offset: u32,
     /// Vertex and index buffers.
     pub mesh: &'a GpuMesh,
     /// Index range.
@@ -26,6 +28,8 @@ pub struct DrawItem<'a> {
 pub struct PassInputs<'a> {
     /// Bind group 0 (camera, light, ambient, debug view).
     pub frame: &'a wgpu::BindGroup,
+    /// Bind group 2 (material constants, read at each item's `constants_offset`).
+    pub constants: &'a wgpu::BindGroup,
     /// Per-instance matrices; `None` when there are no instances (never bind an empty buffer).
     pub instances: Option<&'a wgpu::Buffer>,
     /// Split every batch into one draw per instance (benchmark baseline).
@@ -63,7 +67,8 @@ pub(crate) fn draw(
             pass.set_pipeline(item.pipeline);
             last_pipeline = Some(p);
         }
-        pass.set_bind_group(1, item.material, &[]);
+        pass.set_bind_group(1, item.textures, &[]);
+        pass.set_bind_group(2, inputs.constants, &[item.constants_offset]);
         pass.set_vertex_buffer(0, item.mesh.vertex_buffer.slice(..));
         pass.set_index_buffer(item.mesh.index_buffer.slice(..), wgpu::IndexFormat::Uint32);
         if inputs.one_draw_per_instance {
