@@ -100,6 +100,20 @@ impl MeshData {
         bytemuck::cast_slice(&self.indices)
     }
 
+    /// Drops the vertices and indices (their memory too), keeping bounds, submesh ranges and
+    /// material names: what culling, batching and scene code need once the mesh is on the GPU.
+    /// The renderer calls this after uploading unless the mesh is listed in
+    /// `render::RetainCpuData`. Replacing the asset (`Assets::replace`) brings data back.
+    pub fn release_cpu_data(&mut self) {
+        self.vertices = Vec::new();
+        self.indices = Vec::new();
+    }
+
+    /// Whether the vertices and indices were released (a valid mesh always has some).
+    pub fn is_released(&self) -> bool {
+        self.vertices.is_empty() && self.indices.is_empty()
+    }
+
     /// Checks the invariants; returns what is wrong.
     pub fn validate(&self) -> Result<(), String> {
         if self.indices.is_empty() || self.vertices.is_empty() {

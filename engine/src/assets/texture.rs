@@ -184,6 +184,23 @@ impl TextureData {
     pub fn fallback(role: TextureRole) -> Self {
         Self::solid(role.fallback_rgba(), role.color_space())
     }
+
+    /// Drops the texels of every mip level (their memory too), keeping size, colour space and
+    /// source size. The renderer calls this after uploading unless the texture is listed in
+    /// `render::RetainCpuData`. Replacing the asset (`Assets::replace`) brings texels back.
+    pub fn release_cpu_data(&mut self) {
+        self.mips = Vec::new();
+    }
+
+    /// Whether the texels were released (a texture always has at least one mip level).
+    pub fn is_released(&self) -> bool {
+        self.mips.is_empty()
+    }
+
+    /// Bytes of texels over every mip level (0 once released).
+    pub fn texel_bytes(&self) -> usize {
+        self.mips.iter().map(|m| m.data.len()).sum()
+    }
 }
 
 /// Decodes texture bytes (format sniffed from the bytes). Images larger than `max_dimension` on
