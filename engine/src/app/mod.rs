@@ -8,13 +8,31 @@
 //! |---|---|---|
 //! | once, before the first frame | [`Startup`] | scene set-up, spawning |
 //! | 1 | [`PreUpdate`] | [`FrameSystems::Time`] (the [`Time`] resource advances), [`FrameSystems::Messages`] (message buffers swap), [`FrameSystems::Input`] (input messages become [`ButtonInput`](crate::input::ButtonInput) state) |
-//! | 2 | [`Update`] | game logic: flight, gameplay, anything that moves a [`Transform`](crate::transform::Transform) |
+//! | 2 | [`Update`] | game logic: flight, gameplay, anything that moves a [`Transform`](crate::transform::Transform) or changes a [`Material`](crate::render::Material) |
 //! | 3 | [`PostUpdate`] | [`TransformSystems::Propagate`](crate::transform::TransformSystems) (world matrices), then [`CameraSystems::UpdateViews`](crate::camera::CameraSystems) (view and projection matrices) |
-//! | 4 | [`Render`] | extract, batch and draw what PostUpdate settled |
+//! | 4 | [`Render`] | [`RenderSystems::Extract`](crate::render::RenderSystems): frustum culling and batching of what PostUpdate settled into [`RenderBatches`](crate::render::RenderBatches) — CPU only, no GPU call |
 //! | end | — | removed-component trackers cleared, the world's change tick advanced |
 //!
 //! Everything written in [`Update`] is therefore visible, fully propagated, to the camera and to
 //! the renderer *in the same frame*: a child of the camera (the cockpit) is never a frame late.
+//!
+//! # Who draws
+//!
+//! No schedule touches the GPU. After [`App::update`] returns, the owner of the
+//! [`Renderer`](crate::render::Renderer) (the window runner for a window, the game's headless
+//! loop, [`capture_app_frame`](crate::render::capture_app_frame) and the benchmarks offscreen)
+//! calls [`Renderer::render`](crate::render::Renderer::render) with the world and a target:
+//! it uploads what the batches need (meshes and textures by handle and generation, every
+//! batch's material constants, the instances), records the world pass and the cockpit pass,
+//! writes [`FrameStats`](crate::render::FrameStats) and
+//! [`GpuAssetStats`](crate::render::GpuAssetStats), and frees GPU copies no entity uses any
+//! more. The caller may record an overlay (egui) into the same encoder, then submits. A frame
+//! is drawn from the batches of the [`Render`] schedule that ran just before it, so game code
+//! that changes what is drawn belongs in [`Update`] (or before
+//! [`RenderSystems::Extract`](crate::render::RenderSystems) in [`Render`]).
+//!
+//! This section is the one description of the frame and of drawing; the README and
+//! `docs/ARCHITECTURE.md` point here.
 mod schedules;
 mod time;
 

@@ -17,7 +17,8 @@ pub struct Update;
 #[derive(ScheduleLabel, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct PostUpdate;
 
-/// Frame step 4: extraction, batching and drawing.
+/// Frame step 4: extraction and batching (CPU only). Drawing happens after `App::update`, by
+/// whoever owns the renderer; see "Who draws" in the [`app`](super) module docs.
 #[derive(ScheduleLabel, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct Render;
 
