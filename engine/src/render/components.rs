@@ -195,3 +195,35 @@ pub enum Visibility {
 /// so it never clips into world geometry.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub struct CockpitLayer;
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn from_imported_takes_the_mtl_factors_and_shininess() {
+        let imported = crate::assets::Material {
+            name: "lamp".to_owned(),
+            diffuse_factor: [0.8, 0.1, 0.05],
+            specular_factor: [0.5, f32::NAN, 0.5],
+            glow_factor: [1.0, 0.55, 0.1],
+            shininess: 40.0,
+            ..crate::assets::Material::default()
+        };
+        let m = Material::from_imported(&imported, None, None, None);
+        assert_eq!(m.diffuse_color, Vec3::new(0.8, 0.1, 0.05));
+        assert_eq!(
+            m.specular_color,
+            Vec3::new(0.5, 0.0, 0.5),
+            "non-finite becomes 0"
+        );
+        assert_eq!(m.glow_color, Vec3::new(1.0, 0.55, 0.1));
+        assert_eq!(m.shininess, 40.0);
+        let seed = Material::default();
+        assert_eq!(
+            (m.c_d, m.c_s, m.c_a, m.c_g),
+            (seed.c_d, seed.c_s, seed.c_a, seed.c_g)
+        );
+        assert_eq!((m.diffuse, m.specular, m.glow), (None, None, None));
+    }
+}
