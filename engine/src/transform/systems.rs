@@ -1,6 +1,7 @@
 //! Transform propagation.
 use super::{GlobalTransform, Transform};
 use bevy_ecs::{
+    change_detection::ContiguousMut,
     entity::{Entity, EntityHashSet},
     hierarchy::{ChildOf, Children},
     lifecycle::RemovedComponents,
@@ -9,6 +10,7 @@ use bevy_ecs::{
 };
 use bevy_tasks::{ComputeTaskPool, TaskPool};
 use glam::Affine3A;
+use std::panic::Location;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// Entities in a hierarchy whose `Transform` changed.
@@ -57,6 +59,9 @@ const LINEAR_MIN_CHILDREN: usize = 1024;
 const PARALLEL_MIN_SUBTREES: usize = 64;
 /// Subtrees a worker takes at a time.
 const SUBTREES_PER_CHUNK: usize = 16;
+/// Rows of a children table a worker sweeps at a time; a table of fewer than twice this many
+/// rows is swept on the calling thread.
+const SWEEP_ROWS_PER_CHUNK: usize = 4096;
 
 /// Writes every [`GlobalTransform`] from the [`Transform`]s and the `ChildOf` hierarchy:
 /// `world = parent_world × local`; a root (no `ChildOf`, or a parent without a `Transform`)
@@ -77,8 +82,13 @@ const SUBTREES_PER_CHUNK: usize = 16;
 /// Work is proportional to what changed: one scan of `Transform` change ticks, then only the
 /// subtrees below changed entities are recomputed, each once even when several of its
 /// members changed. An unchanged scene costs the scan alone. Entities with neither parent
-/// nor children are updated in a linear pass; many changed subtrees are shared out over
-/// the [`ComputeTaskPool`]'s threads.
+/// nor children are updated in a linear pass. When the changed entities own a large share
+/// of all children, the children are swept table by table as slices, cut into row ranges
+/// shared out over the [`ComputeTaskPool`]'s threads; many changed subtrees are shared out
+/// over the same threads. It uses the pool the same way whichever executor runs it (on the
+/// calling thread with the single-threaded executor, on a pool thread with the
+/// multi-threaded one), and it is correct whether or not `World::clear_trackers` runs
+/// between frames.
 ///
 /// # Robustness
 ///
@@ -155,6 +165,7 @@ pub fn propagate_transforms(
     state.seeds = seeds;
 
     // 3. Recompute each topmost seed and everything below it.
+    let pool = ComputeTaskPool::get_or_init(TaskPool::default);
     let mut work = std::mem::take(&mut state.work);
     let first_level: usize = tops
         .iter()
@@ -176,18 +187,14 @@ pub fn propagate_transforms(
                 state.set_fresh(top, world);
             }
         }
-        let fresh = &state.fresh;
-        let run = state.run;
-        for (child, transform, mut global, child_of, has_children) in &mut queries.p2() {
-            let Some(parent_world) = fresh_world(fresh, run, child_of.parent()) else {
-                continue;
-            };
-            let world = parent_world * transform.to_affine();
-            *global = GlobalTransform::from_affine(world);
-            if has_children {
-                work.push(Work::Below(child, world));
-            }
-        }
+        sweep_children(
+            &state.fresh,
+            state.run,
+            &mut queries.p2(),
+            &mut state.written,
+            &mut work,
+            pool,
+        );
     } else {
         work.extend(
             tops.iter()
@@ -200,7 +207,6 @@ pub fn propagate_transforms(
     // 4. Depth-first below what is left, without recursion; many subtrees are shared out
     //    over worker threads.
     let nodes = queries.p1();
-    let pool = ComputeTaskPool::get_or_init(TaskPool::default);
     let threads = pool.thread_num();
     if work.len() >= PARALLEL_MIN_SUBTREES && threads > 1 {
         let next_chunk = AtomicUsize::new(0);
@@ -236,6 +242,160 @@ pub fn propagate_transforms(
     }
     work.clear();
     state.work = work;
+}
+
+/// Writes every child whose parent is in `fresh` this run, visiting the children table by
+/// table as slices (no per-entity lookup); children with children of their own are queued
+/// in `work`. Large tables are cut into row ranges shared out over the pool's threads.
+fn sweep_children(
+    fresh: &[FreshWorld],
+    run: u32,
+    children: &mut ChildQuery,
+    written: &mut Vec<bool>,
+    work: &mut Vec<Work>,
+    pool: &TaskPool,
+) {
+    let threads = pool.thread_num();
+    if let Ok(tables) = children.contiguous_iter_mut() {
+        for (entities, transforms, globals, child_ofs, has_children) in tables {
+            // Change ticks are set below for the rows written, not for the whole table.
+            // (`GlobalTransform` keeps no summary tick, so there is none to update.)
+            let (globals, mut ticks) = ContiguousMut::bypass_change_detection_split(globals);
+            let this_run = ticks.this_run();
+            let rows = entities
+                .len()
+                .min(transforms.len())
+                .min(globals.len())
+                .min(child_ofs.len());
+            written.clear();
+            written.resize(rows, false);
+            let rows = Rows {
+                entities: &entities[..rows],
+                transforms: &transforms[..rows],
+                globals: &mut globals[..rows],
+                child_ofs: &child_ofs[..rows],
+                written: &mut written[..],
+                has_children,
+            };
+            if rows.entities.len() >= 2 * SWEEP_ROWS_PER_CHUNK && threads > 1 {
+                let below = pool.scope(|scope| {
+                    for chunk in rows.chunks(SWEEP_ROWS_PER_CHUNK) {
+                        scope.spawn(async move {
+                            let mut below = Vec::new();
+                            chunk.sweep(fresh, run, &mut below);
+                            below
+                        });
+                    }
+                });
+                work.extend(below.into_iter().flatten());
+            } else {
+                rows.sweep(fresh, run, work);
+            }
+            for (tick, &w) in ticks.changed_mut().iter_mut().zip(written.iter()) {
+                if w {
+                    *tick = this_run;
+                }
+            }
+            ticks.changed_by_mut().map(|callers| {
+                for (caller, &w) in callers.iter_mut().zip(written.iter()) {
+                    if w {
+                        *caller = Location::caller();
+                    }
+                }
+            });
+        }
+        return;
+    }
+    // Not table-stored (never the case for these components): one entity at a time.
+    let mut last: Option<(Entity, Option<Affine3A>)> = None;
+    for (child, transform, mut global, child_of, has_children) in children {
+        let Some(parent_world) = cached_fresh_world(fresh, run, &mut last, child_of.parent())
+        else {
+            continue;
+        };
+        let world = parent_world * transform.to_affine();
+        *global = GlobalTransform::from_affine(world);
+        if has_children {
+            work.push(Work::Below(child, world));
+        }
+    }
+}
+
+/// Rows of one children table (all slices the same length) for [`sweep_children`].
+struct Rows<'a> {
+    entities: &'a [Entity],
+    transforms: &'a [Transform],
+    globals: &'a mut [GlobalTransform],
+    child_ofs: &'a [ChildOf],
+    /// Set for each row written.
+    written: &'a mut [bool],
+    has_children: bool,
+}
+
+impl<'a> Rows<'a> {
+    /// Consecutive row ranges of at most `size` rows.
+    fn chunks(self, size: usize) -> impl Iterator<Item = Rows<'a>> {
+        let has_children = self.has_children;
+        self.entities
+            .chunks(size)
+            .zip(self.transforms.chunks(size))
+            .zip(self.globals.chunks_mut(size))
+            .zip(self.child_ofs.chunks(size))
+            .zip(self.written.chunks_mut(size))
+            .map(
+                move |((((entities, transforms), globals), child_ofs), written)| Rows {
+                    entities,
+                    transforms,
+                    globals,
+                    child_ofs,
+                    written,
+                    has_children,
+                },
+            )
+    }
+
+    /// Writes the rows whose parent is fresh; those with children go to `below`.
+    fn sweep(self, fresh: &[FreshWorld], run: u32, below: &mut Vec<Work>) {
+        // Children of one parent are usually stored side by side: remember the last parent.
+        let mut last = None;
+        let rows = self
+            .entities
+            .iter()
+            .zip(self.transforms)
+            .zip(self.globals.iter_mut())
+            .zip(self.child_ofs)
+            .zip(self.written.iter_mut());
+        for ((((&entity, transform), global), child_of), written) in rows {
+            let Some(parent_world) = cached_fresh_world(fresh, run, &mut last, child_of.parent())
+            else {
+                continue;
+            };
+            let world = parent_world * transform.to_affine();
+            *global = GlobalTransform::from_affine(world);
+            *written = true;
+            if self.has_children {
+                below.push(Work::Below(entity, world));
+            }
+        }
+    }
+}
+
+/// [`fresh_world`] through a one-entry cache of the last parent looked up.
+#[inline]
+fn cached_fresh_world(
+    fresh: &[FreshWorld],
+    run: u32,
+    last: &mut Option<(Entity, Option<Affine3A>)>,
+    parent: Entity,
+) -> Option<Affine3A> {
+    match *last {
+        Some((p, world)) if p == parent => world,
+        _ => {
+            let world = fresh_world(fresh, run, parent);
+            *last = Some((parent, world));
+            world
+        }
+    }
 }
 
 /// Where depth-first propagation starts.
@@ -364,6 +524,8 @@ pub struct PropagationState {
     /// World matrices written this run by the tops, indexed by entity index.
     fresh: Vec<FreshWorld>,
     work: Vec<Work>,
+    /// Which rows of the children table being swept were written.
+    written: Vec<bool>,
     path: Vec<Entity>,
     reported_cycles: EntityHashSet,
 }
