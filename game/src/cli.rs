@@ -15,8 +15,9 @@ pub struct Cli {
     /// Render without a window, at a fixed time step of 1/60 s per frame.
     #[arg(long)]
     pub headless: bool,
-    /// Frames to run headless (default 1); in a window, exit after this many frames.
-    #[arg(long, value_name = "N")]
+    /// Frames to run headless (default 1); in a window, exit after this many frames. At
+    /// least 1: `--frames 0` is a usage error.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u64).range(1..))]
     pub frames: Option<u64>,
     /// Render size for --headless, and the window's initial size.
     #[arg(long, value_name = "WxH", default_value = "1280x720", value_parser = parse_size)]
@@ -129,5 +130,16 @@ mod tests {
             "{cli:?}"
         );
         assert!(Cli::try_parse_from(["game", "--debug-view", "nope"]).is_err());
+    }
+
+    #[test]
+    fn zero_frames_is_a_usage_error() {
+        let zero = Cli::try_parse_from(["game", "--frames", "0"]).map_err(|e| e.kind());
+        assert_eq!(
+            zero.map(|c| c.frames),
+            Err(clap::error::ErrorKind::ValueValidation)
+        );
+        let one = Cli::try_parse_from(["game", "--frames", "1"]).map_err(|e| e.to_string());
+        assert_eq!(one.map(|c| c.frames), Ok(Some(1)));
     }
 }

@@ -1,5 +1,7 @@
 //! `--headless`: a fixed 1/60 s step, N frames into an offscreen target, the last one saved.
-use crate::{cli::Cli, script::InputScript, stats::FrameTimes};
+//! F5, F6 and F12 from an `--input` script act as in the window (see [`crate::requests`]);
+//! F12 shots go to the working directory at the `--size` resolution.
+use crate::{cli::Cli, requests, script::InputScript, stats::FrameTimes};
 use anyhow::{Context as _, Result};
 use engine::{
     app::App,
@@ -10,7 +12,7 @@ use std::time::Instant;
 
 /// Runs the headless frames and returns the stats line when `--stats` asked for it.
 pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<Option<String>> {
-    let frames = cli.frames.unwrap_or(1).max(1);
+    let frames = cli.frames.unwrap_or(1);
     let (width, height) = (cli.size.width, cli.size.height);
     let ctx = GpuContext::headless().context("no GPU adapter for --headless")?;
     log::info!("adapter: {}", ctx.adapter_name());
@@ -45,6 +47,7 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
                 .context("rendering failed")?;
         }
         times.push(start.elapsed());
+        handle_requests(cli, &mut app, &mut renderer)?;
     }
     if let (Some(path), Some(image)) = (&cli.screenshot, last_image) {
         crate::save_png(path, &image)?;
@@ -55,4 +58,24 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
         .copied()
         .unwrap_or_default();
     Ok(cli.stats.then(|| times.json(frames, &stats)))
+}
+
+/// The keys' requests after a frame, as the window handles them. A screenshot that cannot be
+/// written fails the run: a script that asked for one must not pass without it.
+fn handle_requests(cli: &Cli, app: &mut App, renderer: &mut Renderer) -> Result<()> {
+    let wanted = requests::take(app);
+    if wanted.reload_shaders {
+        requests::reload_shaders(app, renderer);
+    }
+    if wanted.reload_scene {
+        requests::reload_scene(app, &cli.scene);
+    }
+    if wanted.screenshot {
+        let image = capture_world(renderer, app.world_mut(), cli.size.width, cli.size.height)
+            .context("rendering the F12 screenshot failed")?;
+        let path = requests::save_next_screenshot(&requests::screenshot_dir(), &image)?;
+        log::info!("screenshot saved to {}", path.display());
+    }
+    requests::sync_shader_status(app.world_mut(), renderer.shader_errors());
+    Ok(())
 }

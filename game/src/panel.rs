@@ -10,7 +10,18 @@ use engine::{
     transform::Transform,
 };
 use glam::{EulerRot, Quat, Vec3};
-use std::collections::VecDeque;
+use std::{
+    collections::VecDeque,
+    time::{Duration, Instant},
+};
+
+/// How long a notice ("saved screenshot-3.png") stays on screen.
+const NOTICE_TIME: Duration = Duration::from_secs(4);
+
+/// The tweak window's title (and egui id).
+pub const PANEL_TITLE: &str = "Tweak";
+/// Space between the tweak window and the edges of the screen, in points.
+const PANEL_MARGIN: f32 = 12.0;
 
 /// The panel's own state between frames.
 #[derive(Debug, Default)]
@@ -19,6 +30,11 @@ pub struct Panel {
     selected: Option<String>,
     /// Recent frame times, milliseconds, newest last.
     frame_ms: VecDeque<f32>,
+    /// A short message and when it was posted (written by the window loop, e.g. after F12).
+    notice: Option<(String, Instant)>,
+    /// Where the tweak window was laid out last frame, in points (read by the tests).
+    #[cfg_attr(not(test), allow(dead_code))]
+    panel_rect: Option<egui::Rect>,
 }
 
 impl Panel {
@@ -30,10 +46,31 @@ impl Panel {
         self.frame_ms.push_back(ms);
     }
 
+    /// Shows `text` on screen for a few seconds (top right).
+    pub fn notify(&mut self, text: String) {
+        self.notice = Some((text, Instant::now()));
+    }
+
     /// Builds this frame's UI from `world` and writes the edits back into it.
     pub fn ui(&mut self, ctx: &egui::Context, world: &mut World) {
         let ui_state = world.get_resource::<UiState>().cloned().unwrap_or_default();
         self.errors(ctx, world);
+        if let Some((text, since)) = &self.notice {
+            if since.elapsed() < NOTICE_TIME {
+                egui::Area::new(egui::Id::unique("notice"))
+                    .anchor(egui::Align2::RIGHT_TOP, [-8.0, 8.0])
+                    .show(ctx, |ui| {
+                        egui::Frame::new()
+                            .fill(egui::Color32::from_black_alpha(200))
+                            .inner_margin(6.0)
+                            .show(ui, |ui| {
+                                ui.colored_label(egui::Color32::from_rgb(160, 230, 160), text);
+                            });
+                    });
+            } else {
+                self.notice = None;
+            }
+        }
         if ui_state.help {
             egui::Window::new("Controls")
                 .anchor(egui::Align2::CENTER_CENTER, [0.0, 0.0])
@@ -62,9 +99,13 @@ impl Panel {
                 });
             return;
         }
-        egui::Window::new("Tweak")
-            .default_pos([12.0, 12.0])
+        // Never taller than the window: what does not fit scrolls.
+        let max_height = (ctx.content_rect().height() - 2.0 * PANEL_MARGIN).max(80.0);
+        let shown = egui::Window::new(PANEL_TITLE)
+            .default_pos([PANEL_MARGIN, PANEL_MARGIN])
             .default_width(300.0)
+            .max_height(max_height)
+            .vscroll(true)
             .show(ctx, |ui| {
                 self.stats(ui, world);
                 ui.separator();
@@ -76,6 +117,7 @@ impl Panel {
                 ui.separator();
                 cockpit(ui, world);
             });
+        self.panel_rect = shown.map(|r| r.response.rect);
     }
 
     fn fps(&self) -> f32 {
@@ -327,5 +369,66 @@ fn cockpit(ui: &mut egui::Ui, world: &mut World) {
                 *tr = next;
             }
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use engine::{
+        app::App,
+        assets::{Assets, MeshData, TextureData},
+    };
+
+    /// Lays the open panel out on a `width × height` screen (two passes, as egui sizes windows
+    /// on the second) and returns the tweak window's rectangle.
+    fn panel_rect(width: f32, height: f32) -> Option<egui::Rect> {
+        let mut app = App::new();
+        app.add_plugins((
+            engine::input::InputPlugin,
+            engine::flight::FlightPlugin,
+            engine::render::RenderPlugin,
+            crate::controls::ControlsPlugin,
+        ));
+        let world = app.world_mut();
+        world.init_resource::<Assets<MeshData>>();
+        world.init_resource::<Assets<TextureData>>();
+        let scene = std::path::Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("tests/fixtures/cockpit_only.ron");
+        crate::scene::load_scene(world, &scene).expect("the fixture scene loads");
+        world.resource_mut::<UiState>().flying = false;
+        let ctx = egui::Context::default();
+        let mut panel = Panel::default();
+        for _ in 0..4 {
+            let input = egui::RawInput {
+                screen_rect: Some(egui::Rect::from_min_size(
+                    egui::Pos2::ZERO,
+                    egui::vec2(width, height),
+                )),
+                ..Default::default()
+            };
+            let mut output = ctx.run_ui(input, |ui| panel.ui(&ui.ctx().clone(), world));
+            // Nothing draws the textures here; egui insists they are handled before a drop.
+            output.textures_delta.clear();
+        }
+        panel.panel_rect
+    }
+
+    #[test]
+    fn the_panel_fits_a_short_window_and_scrolls() {
+        const SHORT: f32 = 300.0;
+        let tall = panel_rect(960.0, 2000.0);
+        let short = panel_rect(960.0, SHORT);
+        let (Some(tall), Some(short)) = (tall, short) else {
+            panic!("the tweak window is laid out: {tall:?} {short:?}");
+        };
+        assert!(
+            tall.height() > SHORT,
+            "with room the whole panel shows, taller than the short window: {tall:?}"
+        );
+        assert!(
+            short.bottom() <= SHORT && short.top() >= 0.0,
+            "in a window shorter than the panel it stays on screen (its content scrolls): {short:?}"
+        );
     }
 }

@@ -1,32 +1,33 @@
 //! The windowed game: the engine's window layer plus the egui overlay and the game's requests
-//! (reload shaders, reload the scene, screenshots).
+//! (reload shaders, reload the scene, screenshots). It keeps the headless mode's promises:
+//! `--stats` prints its line at exit, `--screenshot` writes the last frame however the window
+//! closed, and a screenshot that cannot be written is an error.
 use crate::{
-    cli::Cli,
-    controls::{Requests, UiState},
-    panel::Panel,
-    scene::{self, SceneInfo},
-    script::InputScript,
+    cli::Cli, controls::UiState, panel::Panel, requests, script::InputScript, stats::FrameTimes,
 };
-use anyhow::Result;
+use anyhow::{Context as _, Result};
 use engine::{
     app::App,
-    render::capture_world,
+    render::{FrameStats, RenderTarget},
     window::{CursorGrab, WindowContext, WindowHooks, WindowSettings},
 };
 use std::{path::PathBuf, time::Instant};
 
-/// Opens the window and flies until it closes (or `--frames` frames have run).
-pub fn run(cli: &Cli, app: App, script: Option<InputScript>) -> Result<()> {
-    let hooks = Game {
+/// Opens the window and flies until it closes (or `--frames` frames have run), then writes
+/// `--screenshot` and returns the `--stats` line when asked for.
+pub fn run(cli: &Cli, app: App, script: Option<InputScript>) -> Result<Option<String>> {
+    let mut game = Game {
         scene: cli.scene.clone(),
         frames: cli.frames,
         frame: 0,
         script,
-        last_screenshot_path: cli.screenshot.clone(),
+        exit_screenshot: cli.screenshot.clone(),
         overlay: None,
         panel: Panel::default(),
-        last_frame: Instant::now(),
-        screenshots: 0,
+        last_frame: None,
+        times: FrameTimes::default(),
+        exit_error: None,
+        stats: FrameStats::default(),
     };
     let settings = WindowSettings {
         title: "cockpit".to_owned(),
@@ -37,9 +38,12 @@ pub fn run(cli: &Cli, app: App, script: Option<InputScript>) -> Result<()> {
         app,
         settings,
         engine::render::RendererConfig::default(),
-        hooks,
+        &mut game,
     )?;
-    Ok(())
+    if let Some(e) = game.exit_error {
+        return Err(e);
+    }
+    Ok(cli.stats.then(|| game.times.json(game.frame, &game.stats)))
 }
 
 struct Overlay {
@@ -61,61 +65,180 @@ impl Drop for Overlay {
 struct Game {
     scene: PathBuf,
     frames: Option<u64>,
+    /// Frames drawn so far.
     frame: u64,
     script: Option<InputScript>,
-    last_screenshot_path: Option<PathBuf>,
+    /// `--screenshot`: written when the loop ends.
+    exit_screenshot: Option<PathBuf>,
     overlay: Option<Overlay>,
     panel: Panel,
-    last_frame: Instant,
-    screenshots: u32,
+    /// Start of the previous frame; frame time is the interval between frame starts.
+    last_frame: Option<Instant>,
+    times: FrameTimes,
+    /// What went wrong at exit (the final screenshot), reported after the window closed.
+    exit_error: Option<anyhow::Error>,
+    /// The last frame's statistics, for `--stats`.
+    stats: FrameStats,
 }
 
 impl Game {
     fn take_requests(&mut self, app: &mut App, cx: WindowContext<'_>) {
-        let requests = app
-            .world_mut()
-            .get_resource_mut::<Requests>()
-            .map(|mut r| std::mem::take(&mut *r));
-        let Some(requests) = requests else {
-            return;
-        };
-        if requests.reload_shaders {
-            let ok = cx.renderer.reload_shaders();
-            log::info!("shaders reloaded: {ok}");
+        let wanted = requests::take(app);
+        if wanted.reload_shaders {
+            requests::reload_shaders(app, cx.renderer);
         }
-        if requests.reload_scene {
-            match scene::load_scene(app.world_mut(), &self.scene) {
-                Ok(_) => log::info!("{}: reloaded", self.scene.display()),
+        if wanted.reload_scene {
+            requests::reload_scene(app, &self.scene);
+        }
+        if wanted.screenshot {
+            let saved = self.capture(app, cx).and_then(|image| {
+                requests::save_next_screenshot(&requests::screenshot_dir(), &image)
+            });
+            match saved {
+                Ok(path) => {
+                    log::info!("screenshot saved to {}", path.display());
+                    self.panel.notify(format!("saved {}", path.display()));
+                }
                 Err(e) => {
-                    log::error!("{e}");
-                    if let Some(mut info) = app.world_mut().get_resource_mut::<SceneInfo>() {
-                        info.error = Some(e.to_string());
-                    }
+                    log::error!("{e:#}");
+                    self.panel.notify(format!("screenshot failed: {e:#}"));
                 }
             }
         }
-        if requests.screenshot {
-            self.screenshots += 1;
-            let path = PathBuf::from(format!("screenshot-{}.png", self.screenshots));
-            self.screenshot(app, cx, &path);
-        }
     }
 
-    fn screenshot(&self, app: &mut App, cx: WindowContext<'_>, path: &std::path::Path) {
+    /// What the window shows (the scene and the overlay) at the window's size, rendered again
+    /// into a texture of the surface's format and read back as RGBA8.
+    fn capture(&mut self, app: &mut App, cx: WindowContext<'_>) -> Result<image::RgbaImage> {
+        let ctx = cx.renderer.context().clone();
         let size = cx.window.inner_size();
-        match capture_world(cx.renderer, app.world_mut(), size.width, size.height) {
-            Ok(image) => match crate::save_png(path, &image) {
-                Ok(()) => log::warn!("saved {}", path.display()),
-                Err(e) => log::error!("{e:#}"),
+        let max = ctx.max_texture_dimension();
+        let (width, height) = (size.width.min(max), size.height.min(max));
+        anyhow::ensure!(
+            width > 0 && height > 0,
+            "the window is minimised: nothing to capture"
+        );
+        let linear = cx.surface_format;
+        let swap_red_blue = match linear {
+            wgpu::TextureFormat::Bgra8Unorm => true,
+            wgpu::TextureFormat::Rgba8Unorm => false,
+            other => anyhow::bail!("cannot capture a {other:?} window surface"),
+        };
+        let srgb = linear.add_srgb_suffix();
+        let extent = wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        };
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("window screenshot"),
+            size: extent,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: linear,
+            usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[srgb],
+        });
+        let srgb_view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("window screenshot srgb view"),
+            format: Some(srgb),
+            ..Default::default()
+        });
+        let linear_view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some("window screenshot linear view"),
+            format: Some(linear),
+            ..Default::default()
+        });
+        let unpadded = width * 4;
+        let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
+            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("window screenshot readback"),
+            size: u64::from(padded) * u64::from(height),
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("window screenshot encoder"),
+            });
+        cx.renderer
+            .render(
+                app.world_mut(),
+                &RenderTarget {
+                    view: &srgb_view,
+                    format: srgb,
+                    width,
+                    height,
+                },
+                &mut encoder,
+            )
+            .context("rendering the screenshot failed")?;
+        self.record_overlay(
+            &ctx.device,
+            &ctx.queue,
+            &mut encoder,
+            &linear_view,
+            (width, height),
+        );
+        encoder.copy_texture_to_buffer(
+            wgpu::TexelCopyTextureInfo {
+                texture: &texture,
+                mip_level: 0,
+                origin: wgpu::Origin3d::ZERO,
+                aspect: wgpu::TextureAspect::All,
             },
-            Err(e) => log::error!("screenshot: {e}"),
+            wgpu::TexelCopyBufferInfo {
+                buffer: &buffer,
+                layout: wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(padded),
+                    rows_per_image: Some(height),
+                },
+            },
+            extent,
+        );
+        ctx.queue.submit([encoder.finish()]);
+        let slice = buffer.slice(..);
+        let (tx, rx) = std::sync::mpsc::channel();
+        slice.map_async(wgpu::MapMode::Read, move |r| {
+            let _ = tx.send(r);
+        });
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .context("waiting for the screenshot")?;
+        rx.recv()
+            .context("reading the screenshot back")?
+            .context("reading the screenshot back")?;
+        anyhow::ensure!(!ctx.is_lost(), "the GPU device was lost");
+        let mapped = slice
+            .get_mapped_range()
+            .context("reading the screenshot back")?;
+        let mut pixels = Vec::with_capacity((unpadded * height) as usize);
+        for row in mapped.chunks(padded as usize).take(height as usize) {
+            pixels.extend_from_slice(&row[..unpadded as usize]);
         }
+        drop(mapped);
+        buffer.unmap();
+        if swap_red_blue {
+            for pixel in pixels.chunks_exact_mut(4) {
+                pixel.swap(0, 2);
+            }
+        }
+        // What a window shows is opaque, whatever alpha the overlay left behind.
+        for pixel in pixels.chunks_exact_mut(4) {
+            pixel[3] = 255;
+        }
+        image::RgbaImage::from_raw(width, height, pixels).context("short screenshot readback")
     }
 }
 
 impl WindowHooks for Game {
     fn started(&mut self, _app: &mut App, cx: WindowContext<'_>) {
         let ctx = egui::Context::default();
+        self.last_frame = Some(Instant::now());
         let max = cx.renderer.context().max_texture_dimension() as usize;
         let state = egui_winit::State::new(
             ctx.clone(),
@@ -146,6 +269,13 @@ impl WindowHooks for Game {
         window: &winit::window::Window,
         event: &winit::event::WindowEvent,
     ) -> bool {
+        if matches!(event, winit::event::WindowEvent::Focused(false))
+            && let Some(mut ui) = app.world_mut().get_resource_mut::<UiState>()
+        {
+            // The window layer released the cursor; it stays released (panel open) until the
+            // player clicks back into the world.
+            ui.flying = false;
+        }
         let flying = app
             .world()
             .get_resource::<UiState>()
@@ -163,9 +293,12 @@ impl WindowHooks for Game {
             script.deliver(self.frame, app.world_mut());
         }
         let now = Instant::now();
-        self.panel
-            .push_frame_time((now - self.last_frame).as_secs_f32() * 1000.0);
-        self.last_frame = now;
+        if let Some(last) = self.last_frame {
+            let interval = now - last;
+            self.panel.push_frame_time(interval.as_secs_f32() * 1000.0);
+            self.times.push(interval);
+        }
+        self.last_frame = Some(now);
         let _ = cx;
     }
 
@@ -256,20 +389,25 @@ impl WindowHooks for Game {
 
     fn after_frame(&mut self, app: &mut App, cx: WindowContext<'_>) -> bool {
         self.frame += 1;
-        let done = self.frames.is_some_and(|n| self.frame >= n);
-        if done && let Some(path) = self.last_screenshot_path.clone() {
-            self.screenshot(
-                app,
-                WindowContext {
-                    window: cx.window,
-                    renderer: cx.renderer,
-                    surface_format: cx.surface_format,
-                },
-                &path,
-            );
-            return false;
+        if let Some(stats) = app.world().get_resource::<FrameStats>() {
+            self.stats = *stats;
         }
+        requests::sync_shader_status(app.world_mut(), cx.renderer.shader_errors());
+        let done = self.frames.is_some_and(|n| self.frame >= n);
         self.take_requests(app, cx);
         !done
+    }
+
+    fn exiting(&mut self, app: &mut App, cx: WindowContext<'_>) {
+        let Some(path) = self.exit_screenshot.clone() else {
+            return;
+        };
+        let saved = self
+            .capture(app, cx)
+            .and_then(|image| crate::save_png(&path, &image));
+        match saved {
+            Ok(()) => log::info!("screenshot saved to {}", path.display()),
+            Err(e) => self.exit_error = Some(e),
+        }
     }
 }

@@ -27,7 +27,9 @@ impl Default for WindowSettings {
 /// Whether the cursor should be grabbed (hidden and held in the window, raw mouse motion
 /// turned into [`MouseMotion`](crate::input::MouseMotion)). Written by game code; the window
 /// layer applies a change after each frame, trying `Locked` and falling back to `Confined`
-/// where the platform (X11) has no lock.
+/// where the platform (X11) has no lock. The window layer itself writes `false` when the
+/// window loses focus and never sets it back: the game decides when to grab again (a click
+/// into the world), so a lost focus does not steal the cursor back a frame later.
 #[derive(Resource, Debug, Clone, Copy, PartialEq, Eq)]
 pub struct CursorGrab {
     /// Grab the cursor.
@@ -62,7 +64,9 @@ pub struct WindowContext<'a> {
 /// Order in a frame: [`window_event`](Self::window_event) for each event, then on a redraw
 /// [`before_update`](Self::before_update), `App::update`, [`prepare_overlay`](Self::prepare_overlay),
 /// the scene is drawn, [`record_overlay`](Self::record_overlay) into the same encoder, present,
-/// [`after_frame`](Self::after_frame).
+/// [`after_frame`](Self::after_frame). When the loop ends, however it ends (the window closed,
+/// a hook returned `false`, [`ExitRequested`]), [`exiting`](Self::exiting) runs once while the
+/// window and the renderer still exist.
 pub trait WindowHooks {
     /// The window, device and renderer exist.
     fn started(&mut self, _app: &mut crate::app::App, _cx: WindowContext<'_>) {}
@@ -94,4 +98,7 @@ pub trait WindowHooks {
     fn after_frame(&mut self, _app: &mut crate::app::App, _cx: WindowContext<'_>) -> bool {
         true
     }
+    /// The loop is ending: the last chance to use the window and the renderer (a final
+    /// screenshot). Not called when the window never opened.
+    fn exiting(&mut self, _app: &mut crate::app::App, _cx: WindowContext<'_>) {}
 }

@@ -11,7 +11,9 @@
 //! - Resizes write [`ViewportSize`](crate::camera::ViewportSize) and reconfigure the surface; a
 //!   minimised (0×0) window is never configured and its frames are skipped.
 //! - `Outdated`/`Lost` surfaces are reconfigured and `Timeout`/`Occluded` frames skipped.
-//! - [`CursorGrab`] grabs the cursor: `Locked`, else `Confined` (X11), and hides it.
+//! - [`CursorGrab`] grabs the cursor: `Locked`, else `Confined` (X11), and hides it. Losing
+//!   the focus releases it (and every held key) until game code grabs it again.
+//! - However the loop ends, [`WindowHooks::exiting`] runs while the window and renderer exist.
 //! - No display gives [`WindowError::NoDisplay`], whose message suggests `--headless`.
 pub mod converters;
 mod hooks;

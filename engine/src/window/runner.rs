@@ -24,13 +24,15 @@ use winit::{
 };
 
 /// Opens a window and runs `app` in it until the window closes, a hook returns `false` or
-/// [`ExitRequested`] is set. Errors: no display ([`WindowError::NoDisplay`], which suggests
-/// `--headless`), no adapter, or a renderer that could not start.
-pub fn run(
+/// [`ExitRequested`] is set; then calls [`WindowHooks::exiting`]. The hooks are borrowed, so
+/// the caller reads what they gathered (frame times, errors) afterwards. Errors: no display
+/// ([`WindowError::NoDisplay`], which suggests `--headless`), no adapter, or a renderer that
+/// could not start.
+pub fn run<H: WindowHooks>(
     app: App,
     settings: WindowSettings,
     renderer_config: RendererConfig,
-    hooks: impl WindowHooks,
+    hooks: &mut H,
 ) -> Result<(), WindowError> {
     let event_loop = match std::panic::catch_unwind(EventLoop::new) {
         Ok(Ok(event_loop)) => event_loop,
@@ -63,16 +65,16 @@ struct Live {
     grabbed: bool,
 }
 
-struct Runner<H> {
+struct Runner<'h, H> {
     app: App,
     settings: WindowSettings,
     renderer_config: RendererConfig,
-    hooks: H,
+    hooks: &'h mut H,
     state: Option<Live>,
     error: Option<WindowError>,
 }
 
-impl<H: WindowHooks> Runner<H> {
+impl<H: WindowHooks> Runner<'_, H> {
     fn start(&mut self, event_loop: &ActiveEventLoop) -> Result<Live, WindowError> {
         let attributes = Window::default_attributes()
             .with_title(self.settings.title.clone())
@@ -251,7 +253,7 @@ impl Live {
     }
 }
 
-impl<H: WindowHooks> ApplicationHandler for Runner<H> {
+impl<H: WindowHooks> ApplicationHandler for Runner<'_, H> {
     fn resumed(&mut self, event_loop: &ActiveEventLoop) {
         if self.state.is_some() {
             return;
@@ -298,6 +300,7 @@ impl<H: WindowHooks> ApplicationHandler for Runner<H> {
             }
             WindowEvent::RedrawRequested => self.frame(event_loop),
             WindowEvent::Focused(false) => {
+                // Keys held while the focus went elsewhere would never see their release.
                 self.release_held_keys();
                 if let Some(mut grab) = self.app.world_mut().get_resource_mut::<CursorGrab>() {
                     grab.grabbed = false;
@@ -334,6 +337,24 @@ impl<H: WindowHooks> ApplicationHandler for Runner<H> {
                 delta: Vec2::new(delta.0 as f32, delta.1 as f32),
             });
         }
+    }
+
+    fn exiting(&mut self, _event_loop: &ActiveEventLoop) {
+        let Some(live) = self.state.as_mut() else {
+            return;
+        };
+        let format = live
+            .config
+            .as_ref()
+            .map_or(wgpu::TextureFormat::Bgra8Unorm, |c| c.format);
+        self.hooks.exiting(
+            &mut self.app,
+            WindowContext {
+                window: &live.window,
+                renderer: &mut live.renderer,
+                surface_format: format,
+            },
+        );
     }
 
     fn about_to_wait(&mut self, _event_loop: &ActiveEventLoop) {
