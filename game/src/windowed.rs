@@ -28,6 +28,7 @@ pub fn run(cli: &Cli, app: App, script: Option<InputScript>) -> Result<Option<St
         times: FrameTimes::default(),
         exit_error: None,
         stats: FrameStats::default(),
+        focused: false,
     };
     let settings = WindowSettings {
         title: "cockpit".to_owned(),
@@ -79,6 +80,8 @@ struct Game {
     exit_error: Option<anyhow::Error>,
     /// The last frame's statistics, for `--stats`.
     stats: FrameStats,
+    /// The window has the keyboard focus (from `Focused` events).
+    focused: bool,
 }
 
 impl Game {
@@ -269,12 +272,19 @@ impl WindowHooks for Game {
         window: &winit::window::Window,
         event: &winit::event::WindowEvent,
     ) -> bool {
-        if matches!(event, winit::event::WindowEvent::Focused(false))
-            && let Some(mut ui) = app.world_mut().get_resource_mut::<UiState>()
-        {
-            // The window layer released the cursor; it stays released (panel open) until the
-            // player clicks back into the world.
-            ui.flying = false;
+        if let winit::event::WindowEvent::Focused(focused) = event {
+            // Only a focus the window had can be lost: a window that never had it (a new
+            // window under a bare X server) reports "unfocused" once at start.
+            let lost = self.focused && !focused;
+            self.focused = *focused;
+            if lost && let Some(mut ui) = app.world_mut().get_resource_mut::<UiState>() {
+                // The window layer released the cursor; it stays released (panel open) until the
+                // player clicks back into the world.
+                if ui.flying {
+                    log::info!("focus lost at frame {}: cursor released", self.frame);
+                }
+                ui.flying = false;
+            }
         }
         let flying = app
             .world()

@@ -261,6 +261,101 @@ fn bad_scene_and_input_files_exit_1_naming_the_file_and_line() {
         Some(2),
         "a usage error is clap's exit 2"
     );
+    let zero = game(&["--headless", "--frames", "0"]);
+    assert_eq!(zero.status.code(), Some(2), "--frames 0 is a usage error");
+}
+
+#[test]
+fn an_unwritable_screenshot_path_fails_before_anything_runs() {
+    let bad = "/nonexistent-dir/shot.png";
+    // Headless, and in a window with no display: the path is checked first, so the error is
+    // about the path, not about the missing display.
+    for args in [vec!["--headless"], vec![]] {
+        let mut args = args;
+        args.extend(["--screenshot", bad]);
+        let run = Command::new(env!("CARGO_BIN_EXE_game"))
+            .args(&args)
+            .current_dir(root())
+            .env("RUST_LOG", "error")
+            .env_remove("DISPLAY")
+            .env_remove("WAYLAND_DISPLAY")
+            .output()
+            .unwrap();
+        let stderr = String::from_utf8_lossy(&run.stderr);
+        assert_eq!(run.status.code(), Some(1), "{args:?}: {stderr}");
+        assert!(
+            stderr
+                .lines()
+                .any(|l| l.starts_with("error: ") && l.contains(bad)),
+            "{args:?}: an `error:` line naming {bad}: {stderr}"
+        );
+        assert!(!stderr.contains("display"), "{args:?}: {stderr}");
+    }
+}
+
+#[test]
+fn scripted_f_keys_and_debug_views_act_as_in_the_window() {
+    let dir = std::env::temp_dir().join(format!("game-keys-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::create_dir_all(&dir).unwrap();
+    let scene = root().join("assets/scenes/cockpit.ron");
+    let run = Command::new(env!("CARGO_BIN_EXE_game"))
+        .args(["--headless", "--size", SIZE, "--frames", "12"])
+        .args(["--scene".as_ref(), scene.as_os_str()])
+        .args(["--input".as_ref(), fixture("keys.txt").as_os_str()])
+        .current_dir(&dir)
+        .env("RUST_LOG", "warn,game=info")
+        .output()
+        .unwrap();
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    if !run.status.success() && stderr.contains("no GPU adapter") {
+        assert!(
+            !std::env::var("ENGINE_REQUIRE_GPU").is_ok_and(|v| v == "1"),
+            "ENGINE_REQUIRE_GPU=1 but no adapter: {stderr}"
+        );
+        eprintln!("skipped scripted keys: no GPU adapter");
+        return;
+    }
+    assert!(run.status.success(), "{stderr}");
+    for (key, line) in [
+        ("F12", "screenshot saved to"),
+        ("F6", "cockpit.ron: reloaded"),
+        ("F5", "shaders reloaded"),
+    ] {
+        assert!(stderr.contains(line), "{key} logs `{line}`: {stderr}");
+    }
+    let normals = image::open(dir.join("screenshot-1.png"))
+        .unwrap()
+        .to_rgba8();
+    let lit = image::open(dir.join("screenshot-2.png"))
+        .unwrap()
+        .to_rgba8();
+    assert!(
+        !dir.join("screenshot-3.png").exists(),
+        "one file per F12 press"
+    );
+    let Some(reference) = render("keys-normals", &["--debug-view", "normals"]) else {
+        return;
+    };
+    let Some(reference_lit) = render("keys-lit", &[]) else {
+        return;
+    };
+    let close = |a: &RgbaImage, b: &RgbaImage| {
+        let off = a
+            .pixels()
+            .zip(b.pixels())
+            .filter(|(p, q)| max_channel_diff(p, q) > 2)
+            .count();
+        off * 100 < a.pixels().len()
+    };
+    assert_eq!(normals.dimensions(), (320, 192), "F12 shots are --size");
+    assert!(
+        close(&normals, &reference),
+        "Digit2 then F12 shows what --debug-view normals shows"
+    );
+    assert!(close(&lit, &reference_lit), "Digit1 goes back to lit");
+    assert!(!close(&normals, &lit), "the two views differ");
+    let _ = std::fs::remove_dir_all(&dir);
 }
 
 #[test]
