@@ -359,10 +359,44 @@ fn the_game_flies_opens_the_panel_screenshots_resizes_and_closes_in_a_real_windo
                 .find(|p| image::image_dimensions(p).is_ok_and(|d| d == RESIZED))
         },
     );
+    let resized_shot = load(&resized);
     assert!(
-        distinct_colours(&load(&resized), RESIZED.1 * 3 / 4..RESIZED.1) > 200,
+        distinct_colours(&resized_shot, RESIZED.1 * 3 / 4..RESIZED.1) > 200,
         "after the resize the frame is still a real picture"
     );
+    assert!(
+        panel_share(&resized_shot, 40..260, 60..200) < 0.2,
+        "Tab flies again: the panel is closed"
+    );
+
+    // Give the window the focus, then take it away: the cursor is released (the panel opens)
+    // and stays released, frame after frame, until a click.
+    let seen = shots(&dir).len();
+    conn.set_input_focus(xproto::InputFocus::PARENT, window, x11rb::CURRENT_TIME)
+        .unwrap();
+    conn.flush().unwrap();
+    std::thread::sleep(Duration::from_millis(300));
+    conn.set_input_focus(xproto::InputFocus::POINTER_ROOT, root, x11rb::CURRENT_TIME)
+        .unwrap();
+    conn.flush().unwrap();
+    let after_focus = wait_for(
+        "two screenshots after the focus was lost",
+        &mut game,
+        &stderr_path,
+        || {
+            let s: Vec<PathBuf> = shots(&dir).into_iter().skip(seen).map(|(_, p)| p).collect();
+            (s.len() >= 3).then_some(s)
+        },
+    );
+    // The first may have been taken before the focus events arrived; the later ones not.
+    for path in &after_focus[1..3] {
+        let share = panel_share(&load(path), 40..260, 60..200);
+        assert!(
+            share > 0.4,
+            "{}: after the focus was lost the panel stays open ({share:.2} of the top left is panel)",
+            path.display()
+        );
+    }
 
     // Close it as a window manager would; the game writes --screenshot and --stats at exit.
     let (protocols, delete) = (atom(&conn, "WM_PROTOCOLS"), atom(&conn, "WM_DELETE_WINDOW"));
