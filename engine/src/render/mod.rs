@@ -20,6 +20,8 @@ mod error;
 #[cfg(feature = "render")]
 mod gpu_mesh;
 #[cfg(feature = "render")]
+mod heap;
+#[cfg(feature = "render")]
 pub mod passes;
 #[cfg(feature = "render")]
 mod pipeline;

@@ -654,6 +654,9 @@ impl Renderer {
                 }
             }
         }
+        // The released copies were the largest allocations the process made: give their pages
+        // back, so resident memory follows what the GPU holds.
+        super::heap::return_freed_memory();
         let held = self.gpu_assets();
         log::info!(
             "GPU assets: {} meshes ({:.1} MB), {} textures ({:.1} MB), {} texture sets, {} \
