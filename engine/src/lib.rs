@@ -5,6 +5,7 @@ pub mod camera;
 pub mod flight;
 pub mod input;
 pub mod render;
+pub mod scene;
 pub mod transform;
 #[cfg(feature = "window")]
 pub mod window;

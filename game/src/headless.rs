@@ -14,6 +14,7 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
     let (width, height) = (cli.size.width, cli.size.height);
     let ctx = GpuContext::headless().context("no GPU adapter for --headless")?;
     log::info!("adapter: {}", ctx.adapter_name());
+    app.insert_resource(engine::scene::TextureLimits::from_context(&ctx));
     let mut renderer = Renderer::new(
         &ctx,
         RendererConfig {

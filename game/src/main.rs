@@ -64,6 +64,7 @@ pub fn build_app(debug_view: DebugView) -> App {
         TransformPlugin,
         CameraPlugin,
         RenderPlugin,
+        scene::ScenePlugin,
         controls::ControlsPlugin,
     ));
     app.insert_resource(debug_view);

@@ -35,13 +35,12 @@ pub struct ScriptEvent {
 /// A bad line in an input script.
 #[derive(Debug, thiserror::Error)]
 pub enum ScriptError {
-    /// The file could not be read.
-    #[error("{}: cannot read the input script: {reason}", path.display())]
-    Io {
-        /// The script.
-        path: PathBuf,
-        /// Why.
-        reason: std::io::Error,
+    /// The file could not be read (missing, not a regular file, too large, not UTF-8).
+    #[error("cannot read the input script: {source}")]
+    Read {
+        /// Why; names the file.
+        #[source]
+        source: engine::assets::io::FileReadError,
     },
     /// A line does not parse.
     #[error("{}:{line}: {message}", path.display())]
@@ -65,10 +64,11 @@ pub struct InputScript {
 impl InputScript {
     /// Reads and parses the script at `path`.
     pub fn load(path: &Path) -> Result<Self, ScriptError> {
-        let text = std::fs::read_to_string(path).map_err(|reason| ScriptError::Io {
-            path: path.to_path_buf(),
-            reason,
-        })?;
+        let text = engine::assets::io::read_regular_text_file(
+            path,
+            engine::assets::io::MAX_TEXT_FILE_BYTES,
+        )
+        .map_err(|source| ScriptError::Read { source })?;
         Self::parse(path, &text)
     }
 

@@ -92,6 +92,8 @@ impl<H: WindowHooks> Runner<H> {
         let ctx = GpuContext::for_surface(instance, &surface)?;
         log::info!("adapter: {}", ctx.adapter_name());
         let renderer = Renderer::new(&ctx, self.renderer_config.clone())?;
+        self.app
+            .insert_resource(crate::scene::TextureLimits::from_context(&ctx));
         let size = window.inner_size();
         let mut live = Live {
             window,

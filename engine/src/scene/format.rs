@@ -1,6 +1,8 @@
 //! The scene file format (RON), as serde types. See the README's "Scene files" section.
+use super::error::SceneError;
+use crate::assets::io::{MAX_TEXT_FILE_BYTES, read_regular_text_file};
 use serde::Deserialize;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 
 /// A whole scene file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
@@ -125,7 +127,9 @@ pub struct EntityDesc {
     pub layer: Layer,
 }
 
-/// The seed's Phong material. Textures not given come from the mesh's MTL file.
+/// The seed's Phong material. Textures and colours not given come from the mesh's MTL file
+/// (`map_Kd`/`Kd`, `map_Ks`/`Ks`, `map_Ke`/`Ke`); a texture given here for a role the MTL has no
+/// map for gets a white colour, so the texture decides.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MaterialDesc {
@@ -145,12 +149,18 @@ pub struct MaterialDesc {
     pub c_g: f32,
     /// Specular exponent; `None` takes the MTL's `Ns`.
     pub s: Option<f32>,
+    /// Linear RGB diffuse colour, multiplied with the diffuse texture; `None` takes the MTL's `Kd`.
+    pub diffuse_color: Option<[f32; 3]>,
+    /// Linear RGB specular colour; `None` takes the MTL's `Ks`.
+    pub specular_color: Option<[f32; 3]>,
+    /// Linear RGB glow colour; `None` takes the MTL's `Ke`.
+    pub glow_color: Option<[f32; 3]>,
 }
 
 impl Default for MaterialDesc {
     /// The engine's defaults: the seed's example weights 0.5, 0.4, 0.1, 0.5.
     fn default() -> Self {
-        let engine = engine::render::Material::default();
+        let engine = crate::render::Material::default();
         Self {
             diffuse: None,
             specular: None,
@@ -160,6 +170,9 @@ impl Default for MaterialDesc {
             c_a: engine.c_a,
             c_g: engine.c_g,
             s: None,
+            diffuse_color: None,
+            specular_color: None,
+            glow_color: None,
         }
     }
 }
@@ -226,41 +239,6 @@ fn one() -> f32 {
     1.0
 }
 
-/// A scene file that could not be read or makes no sense.
-#[derive(Debug, thiserror::Error)]
-pub enum SceneError {
-    /// The file could not be read.
-    #[error("{}: cannot read the scene: {reason}", path.display())]
-    Io {
-        /// The scene file.
-        path: PathBuf,
-        /// Why.
-        reason: std::io::Error,
-    },
-    /// RON syntax or a field of the wrong type.
-    #[error("{}:{line}:{column}: {message}", path.display())]
-    Parse {
-        /// The scene file.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What ron said.
-        message: String,
-    },
-    /// Parsed, but wrong: a missing mesh, an unknown parent, a bad number.
-    #[error("{}:{line}: {message}", path.display())]
-    Invalid {
-        /// The scene file.
-        path: PathBuf,
-        /// 1-based line of the entity concerned (best effort: where its name first appears).
-        line: usize,
-        /// What is wrong.
-        message: String,
-    },
-}
-
 impl SceneFile {
     /// Parses scene text; `path` names the file in errors.
     pub fn parse(path: &Path, text: &str) -> Result<Self, SceneError> {
@@ -271,16 +249,16 @@ impl SceneFile {
                 path: path.to_path_buf(),
                 line: e.span.start.line.max(1),
                 column: e.span.start.col.max(1),
-                message: e.code.to_string(),
+                source: e.code,
             })
     }
 
-    /// Reads and parses the scene at `path`.
+    /// Reads and parses the scene at `path` (a regular file of at most
+    /// [`MAX_TEXT_FILE_BYTES`]; a FIFO or a device is an error naming it, never a hang).
+    /// Returns the file and its text (for error lines).
     pub fn load(path: &Path) -> Result<(Self, String), SceneError> {
-        let text = std::fs::read_to_string(path).map_err(|reason| SceneError::Io {
-            path: path.to_path_buf(),
-            reason,
-        })?;
+        let text = read_regular_text_file(path, MAX_TEXT_FILE_BYTES)
+            .map_err(|source| SceneError::Read { source })?;
         Ok((Self::parse(path, &text)?, text))
     }
 }
@@ -335,6 +313,18 @@ mod tests {
                 .as_ref()
                 .is_err_and(|e| e.starts_with("x.ron:3:") && e.contains("camra")),
             "a misspelt field is an error on its line: {unknown:?}"
+        );
+    }
+
+    #[test]
+    fn colour_overrides_parse_as_linear_rgb() {
+        let text = r#"(entities: [(name: "a", mesh: "a.obj", material: (diffuse_color: (0.8, 0.1, 0.1), glow_color: (0, 1, 0)))])"#;
+        let scene = SceneFile::parse(Path::new("s.ron"), text).map_err(|e| e.to_string());
+        let material = scene.as_ref().ok().and_then(|s| s.entities.first()).map(|e| &e.material);
+        assert_eq!(
+            material.map(|m| (m.diffuse_color, m.specular_color, m.glow_color)),
+            Some((Some([0.8, 0.1, 0.1]), None, Some([0.0, 1.0, 0.0]))),
+            "{scene:?}"
         );
     }
 

@@ -1,0 +1,135 @@
+//! Typed errors of the scene layer. Every variant names the file it is about and keeps the
+//! error that caused it, so a scene error still says which OBJ line broke.
+use crate::assets::{FileReadError, ObjError, T3dError, TextureError};
+use std::path::{Path, PathBuf};
+
+/// Why a model file (`.obj` with its MTL files, or `.t3d`) could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum ModelError {
+    /// The OBJ could not be imported; the source carries its file and line.
+    #[error("{source}")]
+    Obj {
+        /// The model file.
+        path: PathBuf,
+        /// Why; names the file (and line).
+        #[source]
+        source: ObjError,
+    },
+    /// The `.t3d` file could not be read.
+    #[error("{source}")]
+    T3d {
+        /// The model file.
+        path: PathBuf,
+        /// Why; names the file.
+        #[source]
+        source: T3dError,
+    },
+    /// Neither `.obj` nor `.t3d`.
+    #[error("{}: a mesh must be an .obj or .t3d file", path.display())]
+    UnsupportedExtension {
+        /// The file.
+        path: PathBuf,
+    },
+}
+
+/// A scene file that could not be read or makes no sense, or a model that could not be spawned.
+#[derive(Debug, thiserror::Error)]
+pub enum SceneError {
+    /// The scene file could not be read (missing, not a regular file, too large, not UTF-8).
+    #[error("cannot read the scene: {source}")]
+    Read {
+        /// Why; it names the file.
+        #[source]
+        source: FileReadError,
+    },
+    /// RON syntax or a field of the wrong type.
+    #[error("{}:{line}:{column}: {source}", path.display())]
+    Parse {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line.
+        line: usize,
+        /// 1-based column.
+        column: usize,
+        /// What ron said.
+        #[source]
+        source: ron::Error,
+    },
+    /// Parsed, but wrong: an unknown parent, a bad number, a name used twice.
+    #[error("{}:{line}: {message}", path.display())]
+    Invalid {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line of the entity concerned (best effort: where its name first appears).
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
+    /// An entity's mesh could not be loaded.
+    #[error("{}:{line}: entity `{entity}`: cannot load its mesh: {source}", path.display())]
+    Mesh {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line of the entity.
+        line: usize,
+        /// The entity's (or scatter's) name.
+        entity: String,
+        /// Why the model failed; names the model file (and line).
+        #[source]
+        source: ModelError,
+    },
+    /// A model given to [`spawn_model`](super::spawn_model) could not be loaded.
+    #[error(transparent)]
+    Model(#[from] ModelError),
+}
+
+impl SceneError {
+    /// The scene (or model) file the error is about.
+    pub fn path(&self) -> &Path {
+        match self {
+            SceneError::Read { source } => source.path(),
+            SceneError::Parse { path, .. }
+            | SceneError::Invalid { path, .. }
+            | SceneError::Mesh { path, .. } => path,
+            SceneError::Model(m) => m.path(),
+        }
+    }
+}
+
+impl ModelError {
+    /// The model file the error is about (the source may name an MTL it uses).
+    pub fn path(&self) -> &Path {
+        match self {
+            ModelError::Obj { path, .. }
+            | ModelError::T3d { path, .. }
+            | ModelError::UnsupportedExtension { path } => path,
+        }
+    }
+}
+
+/// Why a watched asset edited on disk was not swapped in; the last good copy stays.
+#[derive(Debug, thiserror::Error)]
+pub enum ReloadError {
+    /// The edited mesh could not be imported.
+    #[error("hot reload kept the last good mesh: {source}")]
+    Model {
+        /// Why; names the file and line.
+        #[source]
+        source: ModelError,
+    },
+    /// An edited MTL file has lines or references the importer had to drop.
+    #[error("hot reload kept the last good materials: {message}")]
+    Materials {
+        /// The MTL (or OBJ) file concerned.
+        path: PathBuf,
+        /// The importer's warning, `file:line: what`.
+        message: String,
+    },
+    /// The edited texture could not be decoded.
+    #[error("hot reload kept the last good texture: {source}")]
+    Texture {
+        /// Why; names the file.
+        #[source]
+        source: TextureError,
+    },
+}

@@ -1,0 +1,914 @@
+//! Turning a [`SceneFile`] into entities: load every mesh and texture first, then (only if all of
+//! that worked) replace the previous scene's entities. A broken scene therefore never removes the
+//! one that is showing. Also [`spawn_model`], the same model-to-entities step for Rust code.
+use super::components::{
+    CachedModel, MaterialOverrides, ModelCache, ModelPart, PlayerCamera, SceneEntity, SceneInfo,
+    TextureLimits,
+};
+use super::error::{ModelError, SceneError};
+use super::format::{
+    CameraDesc, EntityDesc, Layer, MaterialDesc, ScatterDesc, SceneFile, SunDesc, TransformDesc,
+    line_of,
+};
+use crate::{
+    assets::{self, Assets, Handle, ImportOptions, MeshData, TextureData, TextureRole},
+    camera::Camera,
+    flight::{FlightSettings, FlightState},
+    render::{AmbientLight, ClearColor, CockpitLayer, DirectionalLight, Material, Mesh},
+    transform::Transform,
+};
+use bevy_ecs::{hierarchy::ChildOf, prelude::*};
+use glam::{EulerRot, Quat, Vec3, Vec4};
+use std::{
+    collections::HashMap,
+    path::{Path, PathBuf},
+};
+
+/// One drawable part of an entity: a submesh (or the whole mesh) and its material.
+#[derive(Debug, Clone, Copy)]
+struct Part {
+    mesh: Mesh,
+    material: Material,
+    model: ModelPart,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum ParentRef {
+    Root,
+    Camera,
+    Entity(usize),
+}
+
+#[derive(Debug, Clone)]
+struct Plan {
+    name: String,
+    transform: Transform,
+    parent: ParentRef,
+    layer: Layer,
+    parts: Vec<Part>,
+}
+
+/// A scene whose assets are loaded and whose references are resolved, ready to replace the
+/// current one with [`apply_scene`].
+#[derive(Debug)]
+pub struct PreparedScene {
+    path: PathBuf,
+    file: SceneFile,
+    plans: Vec<Plan>,
+    warnings: Vec<String>,
+}
+
+/// Reads, parses, validates and loads the scene at `path` into `world`'s asset stores, without
+/// touching any entity.
+pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, SceneError> {
+    init_resources(world);
+    let (file, text) = SceneFile::load(path)?;
+    let mut loader = Loader {
+        world,
+        scene_path: path,
+        text: &text,
+        dir: path
+            .parent()
+            .map_or_else(|| PathBuf::from("."), Path::to_path_buf),
+        warnings: Vec::new(),
+    };
+    check_camera(&loader, &file.camera)?;
+    let mut plans = Vec::with_capacity(file.entities.len());
+    let mut by_name: HashMap<&str, usize> = HashMap::new();
+    for (index, entity) in file.entities.iter().enumerate() {
+        if entity.name == "camera" || by_name.insert(&entity.name, index).is_some() {
+            return Err(loader.invalid(
+                &entity.name,
+                format!(
+                    "entity name `{}` is used twice (or is `camera`, the player camera's)",
+                    entity.name
+                ),
+            ));
+        }
+    }
+    for entity in &file.entities {
+        plans.push(loader.plan_entity(entity, &by_name)?);
+    }
+    check_cycles(&loader, &plans)?;
+    for scatter in &file.scatter {
+        loader.plan_scatter(scatter, &mut plans)?;
+    }
+    let warnings = loader.warnings;
+    Ok(PreparedScene {
+        path: path.to_path_buf(),
+        file,
+        plans,
+        warnings,
+    })
+}
+
+/// Replaces the current scene's entities with `scene`'s, sets the lights and clear colour, and
+/// spawns the player camera if there is none yet. An existing camera keeps its place (reload);
+/// only its flight settings and lens follow the file. Returns the camera entity.
+pub fn apply_scene(world: &mut World, scene: PreparedScene) -> Entity {
+    let old: Vec<Entity> = world
+        .query_filtered::<Entity, With<SceneEntity>>()
+        .iter(world)
+        .collect();
+    for entity in old {
+        if let Ok(e) = world.get_entity_mut(entity) {
+            e.despawn();
+        }
+    }
+    let camera_entity = place_camera(world, &scene.file.camera);
+    let mut ids: Vec<Entity> = Vec::with_capacity(scene.plans.len());
+    let mut count = 0;
+    for plan in &scene.plans {
+        let tag = SceneEntity {
+            name: plan.name.clone(),
+        };
+        let mut e = world.spawn((tag.clone(), plan.transform));
+        if plan.layer == Layer::Cockpit {
+            e.insert(CockpitLayer);
+        }
+        let id = e.id();
+        count += 1;
+        count += spawn_parts(world, id, &plan.parts, |child| {
+            child.insert(tag.clone());
+            if plan.layer == Layer::Cockpit {
+                child.insert(CockpitLayer);
+            }
+        });
+        ids.push(id);
+    }
+    for (plan, &id) in scene.plans.iter().zip(&ids) {
+        let parent = match plan.parent {
+            ParentRef::Root => continue,
+            ParentRef::Camera => camera_entity,
+            ParentRef::Entity(i) => match ids.get(i) {
+                Some(&p) => p,
+                None => continue,
+            },
+        };
+        if let Ok(mut e) = world.get_entity_mut(id) {
+            e.insert(ChildOf(parent));
+        }
+    }
+    apply_lights(world, &scene.file);
+    world.insert_resource(SceneInfo {
+        path: scene.path.clone(),
+        names: scene.file.entities.iter().map(|e| e.name.clone()).collect(),
+        entity_count: count,
+        warnings: scene.warnings.clone(),
+        error: super::reload::outstanding_error(world),
+        sun: scene.file.sun.clone(),
+    });
+    super::reload::watch_loaded_files(world);
+    camera_entity
+}
+
+/// Spawns the player camera at the file's start, or updates an existing one's lens and speeds.
+fn place_camera(world: &mut World, cam: &CameraDesc) -> Entity {
+    let settings = FlightSettings {
+        speed: cam.speed,
+        boost: cam.boost,
+        ..FlightSettings::default()
+    };
+    let lens = Camera {
+        fov_y_radians: cam.fov_y_degrees.to_radians(),
+        near: cam.near,
+        far: cam.far,
+        ..Camera::default()
+    };
+    let existing = world
+        .query_filtered::<Entity, With<PlayerCamera>>()
+        .iter(world)
+        .next();
+    if let Some(id) = existing
+        && let Ok(mut e) = world.get_entity_mut(id)
+    {
+        e.insert(settings);
+        if let Some(mut c) = e.get_mut::<Camera>() {
+            c.fov_y_radians = lens.fov_y_radians;
+            c.near = lens.near;
+            c.far = lens.far;
+        }
+        return id;
+    }
+    let mut t = Transform::from_translation(Vec3::from(cam.position));
+    t.set_yaw_pitch(cam.yaw_degrees.to_radians(), cam.pitch_degrees.to_radians());
+    world
+        .spawn((PlayerCamera, lens, settings, FlightState::default(), t))
+        .id()
+}
+
+/// The unit vector towards a sun at `azimuth` (0 = +Z, 90 = +X) and `elevation` degrees.
+pub fn sun_direction(sun: &SunDesc) -> Vec3 {
+    let (az, el) = (
+        sun.azimuth_degrees.to_radians(),
+        sun.elevation_degrees.to_radians(),
+    );
+    Vec3::new(el.cos() * az.sin(), el.sin(), el.cos() * az.cos())
+}
+
+fn apply_lights(world: &mut World, file: &SceneFile) {
+    world.insert_resource(DirectionalLight {
+        direction: sun_direction(&file.sun),
+        color: Vec3::from(file.sun.color),
+    });
+    world.insert_resource(AmbientLight {
+        color: Vec3::from(file.ambient),
+    });
+    world.insert_resource(ClearColor(Vec4::from((Vec3::from(file.clear_color), 1.0))));
+}
+
+fn check_camera(loader: &Loader<'_>, cam: &CameraDesc) -> Result<(), SceneError> {
+    let finite = cam.position.iter().all(|v| v.is_finite())
+        && [cam.yaw_degrees, cam.pitch_degrees, cam.speed, cam.boost]
+            .iter()
+            .all(|v| v.is_finite());
+    let lens_ok = cam.near.is_finite()
+        && cam.near > 0.0
+        && cam.far.is_finite()
+        && cam.far > cam.near
+        && (1.0..179.0).contains(&cam.fov_y_degrees);
+    if !finite || !lens_ok {
+        return Err(loader.invalid(
+            "camera:",
+            "camera: numbers must be finite, 0 < near < far, fov_y_degrees within 1..179".into(),
+        ));
+    }
+    Ok(())
+}
+
+fn check_cycles(loader: &Loader<'_>, plans: &[Plan]) -> Result<(), SceneError> {
+    for (start, plan) in plans.iter().enumerate() {
+        let mut at = plan.parent;
+        let mut steps = 0;
+        while let ParentRef::Entity(i) = at {
+            steps += 1;
+            if i == start || steps > plans.len() {
+                return Err(loader.invalid(
+                    &plan.name,
+                    format!(
+                        "entity `{}` is its own ancestor (a parent cycle)",
+                        plan.name
+                    ),
+                ));
+            }
+            at = plans.get(i).map_or(ParentRef::Root, |p| p.parent);
+        }
+    }
+    Ok(())
+}
+
+struct Loader<'a> {
+    world: &'a mut World,
+    scene_path: &'a Path,
+    text: &'a str,
+    dir: PathBuf,
+    warnings: Vec<String>,
+}
+
+impl Loader<'_> {
+    /// An error about the entity or field called `name`, on the line where it first appears.
+    fn invalid(&self, name: &str, message: String) -> SceneError {
+        SceneError::Invalid {
+            path: self.scene_path.to_path_buf(),
+            line: self.line_of(name),
+            message,
+        }
+    }
+
+    /// The line where the entity or field called `name` first appears (quoted if it is).
+    fn line_of(&self, name: &str) -> usize {
+        let quoted = format!("\"{name}\"");
+        let needle = if self.text.contains(&quoted) {
+            quoted.as_str()
+        } else {
+            name
+        };
+        line_of(self.text, needle)
+    }
+
+    fn plan_entity(
+        &mut self,
+        entity: &EntityDesc,
+        by_name: &HashMap<&str, usize>,
+    ) -> Result<Plan, SceneError> {
+        let parent = match entity.parent.as_deref() {
+            None => ParentRef::Root,
+            Some("camera") => ParentRef::Camera,
+            Some(name) => match by_name.get(name) {
+                Some(&i) => ParentRef::Entity(i),
+                None => {
+                    return Err(self.invalid(
+                        &entity.name,
+                        format!(
+                            "entity `{}`: parent `{name}` is not an entity of this scene (nor `camera`)",
+                            entity.name
+                        ),
+                    ));
+                }
+            },
+        };
+        let transform = self.transform(&entity.name, &entity.transform)?;
+        let parts = self.parts(&entity.name, &entity.mesh, &entity.material)?;
+        Ok(Plan {
+            name: entity.name.clone(),
+            transform,
+            parent,
+            layer: entity.layer,
+            parts,
+        })
+    }
+
+    fn plan_scatter(&mut self, s: &ScatterDesc, plans: &mut Vec<Plan>) -> Result<(), SceneError> {
+        let numbers = [s.radius.0, s.radius.1, s.scale.0, s.scale.1, s.flatten_y];
+        if !numbers.iter().all(|v| v.is_finite())
+            || s.radius.0 < 0.0
+            || s.radius.1 < s.radius.0
+            || s.scale.0 <= 0.0
+            || s.scale.1 < s.scale.0
+            || s.center.iter().any(|v| !v.is_finite())
+        {
+            return Err(self.invalid(
+                &s.name,
+                format!(
+                    "scatter `{}`: radius and scale must be finite with 0 <= min <= max (scale > 0)",
+                    s.name
+                ),
+            ));
+        }
+        if s.meshes.is_empty() || s.count > 1_000_000 {
+            return Err(self.invalid(
+                &s.name,
+                format!(
+                    "scatter `{}`: needs at least one mesh and at most 1000000 copies",
+                    s.name
+                ),
+            ));
+        }
+        let mut kinds = Vec::with_capacity(s.meshes.len());
+        for mesh in &s.meshes {
+            kinds.push(self.parts(&s.name, mesh, &s.material)?);
+        }
+        let mut rng = XorShift::new(s.seed);
+        let center = Vec3::from(s.center);
+        for i in 0..s.count as usize {
+            let dir = loop {
+                let v = Vec3::new(rng.signed(), rng.signed(), rng.signed());
+                let l = v.length_squared();
+                if l > 1e-4 && l <= 1.0 {
+                    break v / l.sqrt();
+                }
+            };
+            let r = s.radius.0 + (s.radius.1 - s.radius.0) * rng.unit().sqrt();
+            let mut offset = dir * r;
+            offset.y *= s.flatten_y;
+            let rotation = Quat::from_euler(
+                EulerRot::YXZ,
+                rng.unit() * std::f32::consts::TAU,
+                rng.unit() * std::f32::consts::TAU,
+                rng.unit() * std::f32::consts::TAU,
+            );
+            let scale = s.scale.0 + (s.scale.1 - s.scale.0) * rng.unit();
+            plans.push(Plan {
+                name: s.name.clone(),
+                transform: Transform::from_translation(center + offset)
+                    .with_rotation(rotation)
+                    .with_scale(Vec3::splat(scale)),
+                parent: ParentRef::Root,
+                layer: Layer::World,
+                parts: kinds[i % kinds.len()].clone(),
+            });
+        }
+        Ok(())
+    }
+
+    fn transform(&self, name: &str, t: &TransformDesc) -> Result<Transform, SceneError> {
+        let all = t.translation.iter().chain(&t.rotation).chain(&t.scale);
+        if !all.clone().all(|v| v.is_finite()) || t.scale.contains(&0.0) {
+            return Err(self.invalid(
+                name,
+                format!("entity `{name}`: transform numbers must be finite and scales non-zero"),
+            ));
+        }
+        let [x, y, z] = t.rotation.map(f32::to_radians);
+        Ok(Transform::from_translation(Vec3::from(t.translation))
+            .with_rotation(Quat::from_euler(EulerRot::YXZ, y, x, z))
+            .with_scale(Vec3::from(t.scale)))
+    }
+
+    /// The drawable parts of `mesh` (relative to the scene) with `material`.
+    fn parts(
+        &mut self,
+        name: &str,
+        mesh: &str,
+        material: &MaterialDesc,
+    ) -> Result<Vec<Part>, SceneError> {
+        let c = [material.c_d, material.c_s, material.c_a, material.c_g];
+        let colours = [
+            material.diffuse_color,
+            material.specular_color,
+            material.glow_color,
+        ];
+        let finite = c
+            .iter()
+            .chain(material.s.as_slice())
+            .chain(colours.iter().flatten().flatten())
+            .all(|v| v.is_finite());
+        if !finite {
+            return Err(self.invalid(
+                name,
+                format!("entity `{name}`: material numbers must be finite"),
+            ));
+        }
+        let path = self.dir.join(mesh);
+        let (handle, mtl) =
+            load_model(self.world, &path, &mut self.warnings).map_err(|source| {
+                SceneError::Mesh {
+                    path: self.scene_path.to_path_buf(),
+                    line: self.line_of(name),
+                    entity: name.to_owned(),
+                    source,
+                }
+            })?;
+        let texture = |this: &mut Self, given: &Option<String>, role| {
+            given.as_ref().map(|p| {
+                let path = this.dir.join(p);
+                load_texture(this.world, &path, role, &mut this.warnings)
+            })
+        };
+        let overrides = MaterialOverrides {
+            diffuse: texture(self, &material.diffuse, TextureRole::Diffuse),
+            specular: texture(self, &material.specular, TextureRole::Specular),
+            glow: texture(self, &material.glow, TextureRole::Glow),
+            diffuse_color: material.diffuse_color.map(Vec3::from),
+            specular_color: material.specular_color.map(Vec3::from),
+            glow_color: material.glow_color.map(Vec3::from),
+            c_d: material.c_d,
+            c_s: material.c_s,
+            c_a: material.c_a,
+            c_g: material.c_g,
+            shininess: material.s,
+        };
+        Ok(model_parts(
+            self.world,
+            handle,
+            &mtl,
+            &overrides,
+            &mut self.warnings,
+        ))
+    }
+}
+
+/// Adds the resources scene loading writes, where they are missing.
+pub(crate) fn init_resources(world: &mut World) {
+    world.init_resource::<Assets<MeshData>>();
+    world.init_resource::<Assets<TextureData>>();
+    world.init_resource::<ModelCache>();
+}
+
+/// Spawns a model file (`.obj` with its submeshes and MTL materials, or `.t3d`) at `transform`
+/// and returns the root entity. A model with one submesh is drawn by the root itself; one with
+/// several gets a child per submesh, each with its own [`Material`]. Every drawn entity carries
+/// a [`ModelPart`], so hot reload keeps its mesh and material current. The file is imported once
+/// (later calls share its mesh); its warnings are logged.
+///
+/// The world needs nothing beforehand: the asset stores are added if missing. The entities are
+/// not [`SceneEntity`]s, so loading a scene leaves them alone.
+pub fn spawn_model(
+    world: &mut World,
+    path: impl AsRef<Path>,
+    transform: Transform,
+) -> Result<Entity, SceneError> {
+    init_resources(world);
+    let mut warnings = Vec::new();
+    let (handle, materials) = load_model(world, path.as_ref(), &mut warnings)?;
+    let parts = model_parts(
+        world,
+        handle,
+        &materials,
+        &MaterialOverrides::default(),
+        &mut warnings,
+    );
+    for w in &warnings {
+        log::warn!("{w}");
+    }
+    let root = world.spawn(transform).id();
+    spawn_parts(world, root, &parts, |_| {});
+    super::reload::watch_loaded_files(world);
+    Ok(root)
+}
+
+/// Puts `parts` on `root` (one part) or on new children of it (several), calling `extra` on
+/// each entity that draws. Returns how many children were spawned.
+fn spawn_parts(
+    world: &mut World,
+    root: Entity,
+    parts: &[Part],
+    mut extra: impl FnMut(&mut EntityWorldMut<'_>),
+) -> usize {
+    match parts {
+        [only] => {
+            if let Ok(mut e) = world.get_entity_mut(root) {
+                e.insert((only.mesh, only.material, only.model));
+                extra(&mut e);
+            }
+            0
+        }
+        parts => {
+            for part in parts {
+                let mut child = world.spawn((
+                    Transform::IDENTITY,
+                    part.mesh,
+                    part.material,
+                    part.model,
+                    ChildOf(root),
+                ));
+                extra(&mut child);
+            }
+            parts.len()
+        }
+    }
+}
+
+/// The render [`Material`] of an imported MTL material drawn with the given textures: `Kd`,
+/// `Ks`, `Ke` become the diffuse, specular and glow colours (a missing map samples white, so
+/// the factor decides), `Ns` the specular exponent, and the term weights are the engine's
+/// defaults.
+pub fn material_from_imported(
+    imported: &assets::Material,
+    diffuse: Option<Handle<TextureData>>,
+    specular: Option<Handle<TextureData>>,
+    glow: Option<Handle<TextureData>>,
+) -> Material {
+    Material {
+        diffuse,
+        specular,
+        glow,
+        shininess: imported.shininess,
+        diffuse_color: Vec3::from(imported.diffuse_factor),
+        specular_color: Vec3::from(imported.specular_factor),
+        glow_color: Vec3::from(imported.glow_factor),
+        ..Material::default()
+    }
+}
+
+/// The material of one part: the MTL material with its textures loaded, then what `overrides`
+/// says. A texture given in the overrides for a role the MTL has no map for gets a white
+/// colour (the texture decides) unless a colour is given too.
+pub(crate) fn part_material(
+    world: &mut World,
+    imported: &assets::Material,
+    overrides: &MaterialOverrides,
+    warnings: &mut Vec<String>,
+) -> Material {
+    let mut load = |given: Option<Handle<TextureData>>, mtl: &Option<PathBuf>, role: TextureRole| {
+        given.or_else(|| {
+            mtl.as_ref()
+                .map(|p| load_texture(world, p, role, warnings))
+        })
+    };
+    let diffuse = load(
+        overrides.diffuse,
+        &imported.diffuse_texture,
+        TextureRole::Diffuse,
+    );
+    let specular = load(
+        overrides.specular,
+        &imported.specular_texture,
+        TextureRole::Specular,
+    );
+    let glow = load(overrides.glow, &imported.glow_texture, TextureRole::Glow);
+    let mut m = material_from_imported(imported, diffuse, specular, glow);
+    let colour = |given: Option<Vec3>,
+                  scene_texture: Option<Handle<TextureData>>,
+                  mtl_texture: &Option<PathBuf>,
+                  factor: Vec3| {
+        given.unwrap_or(if scene_texture.is_some() && mtl_texture.is_none() {
+            Vec3::ONE
+        } else {
+            factor
+        })
+    };
+    m.diffuse_color = colour(
+        overrides.diffuse_color,
+        overrides.diffuse,
+        &imported.diffuse_texture,
+        m.diffuse_color,
+    );
+    m.specular_color = colour(
+        overrides.specular_color,
+        overrides.specular,
+        &imported.specular_texture,
+        m.specular_color,
+    );
+    m.glow_color = colour(
+        overrides.glow_color,
+        overrides.glow,
+        &imported.glow_texture,
+        m.glow_color,
+    );
+    m.c_d = overrides.c_d;
+    m.c_s = overrides.c_s;
+    m.c_a = overrides.c_a;
+    m.c_g = overrides.c_g;
+    if let Some(s) = overrides.shininess {
+        m.shininess = s;
+    }
+    m
+}
+
+/// The drawable parts of the loaded mesh `handle` whose slots have the MTL materials `mtl`.
+fn model_parts(
+    world: &mut World,
+    handle: Handle<MeshData>,
+    mtl: &[assets::Material],
+    overrides: &MaterialOverrides,
+    warnings: &mut Vec<String>,
+) -> Vec<Part> {
+    let mut slots = world
+        .resource::<Assets<MeshData>>()
+        .get(handle)
+        .map(|m| m.submeshes.iter().map(|s| s.material).collect::<Vec<_>>())
+        .unwrap_or_default();
+    let whole = slots.len() <= 1;
+    if slots.is_empty() {
+        // A mesh always has a submesh; this only guards an empty list.
+        slots.push(0);
+    }
+    slots
+        .iter()
+        .enumerate()
+        .map(|(index, &slot)| {
+            let imported = mtl.get(slot).cloned().unwrap_or_default();
+            Part {
+                mesh: if whole {
+                    Mesh::new(handle)
+                } else {
+                    Mesh::with_submesh(handle, index as u32)
+                },
+                material: part_material(world, &imported, overrides, warnings),
+                model: ModelPart {
+                    mesh: handle,
+                    submesh: index,
+                    overrides: *overrides,
+                },
+            }
+        })
+        .collect()
+}
+
+/// The handle of the texture at `path` for `role`, loaded once at the device's size limit; a
+/// broken file gets the role's fallback and a warning.
+pub(crate) fn load_texture(
+    world: &mut World,
+    path: &Path,
+    role: TextureRole,
+    warnings: &mut Vec<String>,
+) -> Handle<TextureData> {
+    let limit = TextureLimits::max_dimension_in(world);
+    let (handle, error) = world
+        .resource_mut::<Assets<TextureData>>()
+        .load_texture(path, role, limit);
+    if let Some(e) = error {
+        warnings.push(format!("{e}; using the fallback texture"));
+    }
+    handle
+}
+
+/// Imports a model file without touching any store: the mesh, its slots' MTL materials, the
+/// files it was made from (model first) and its import warnings.
+pub(crate) fn import_model(
+    path: &Path,
+) -> Result<(MeshData, Vec<assets::Material>, Vec<PathBuf>, Vec<String>), ModelError> {
+    match path.extension().and_then(|e| e.to_str()) {
+        Some(ext) if ext.eq_ignore_ascii_case("obj") => {
+            let options = ImportOptions::default();
+            let model = assets::load_obj_cached(path, &options).map_err(|source| {
+                ModelError::Obj {
+                    path: path.to_path_buf(),
+                    source,
+                }
+            })?;
+            let dir = path.parent().unwrap_or(Path::new(""));
+            let root = options.root_for(path);
+            let mut sources = vec![path.to_path_buf()];
+            sources.extend(
+                model
+                    .material_libraries
+                    .iter()
+                    .filter_map(|lib| assets::resolve_texture_path(dir, lib, &root).ok()),
+            );
+            let warnings = model.report.messages();
+            Ok((model.mesh, model.materials, sources, warnings))
+        }
+        Some(ext) if ext.eq_ignore_ascii_case("t3d") => {
+            let file = assets::read_t3d(path).map_err(|source| ModelError::T3d {
+                path: path.to_path_buf(),
+                source,
+            })?;
+            let slots = file.mesh.material_names.len();
+            Ok((
+                file.mesh,
+                vec![assets::Material::default(); slots],
+                vec![path.to_path_buf()],
+                Vec::new(),
+            ))
+        }
+        _ => Err(ModelError::UnsupportedExtension {
+            path: path.to_path_buf(),
+        }),
+    }
+}
+
+/// The mesh and MTL materials of the model at `path`, imported the first time only (then shared
+/// through the [`ModelCache`]). Import warnings go to `warnings`.
+pub(crate) fn load_model(
+    world: &mut World,
+    path: &Path,
+    warnings: &mut Vec<String>,
+) -> Result<(Handle<MeshData>, Vec<assets::Material>), ModelError> {
+    let key = ModelCache::key(path);
+    if let Some(hit) = world.resource::<ModelCache>().models.get(&key) {
+        return Ok((hit.mesh, hit.materials.clone()));
+    }
+    let (mesh, materials, sources, import_warnings) = import_model(path)?;
+    warnings.extend(import_warnings.iter().cloned());
+    let handle = world.resource_mut::<Assets<MeshData>>().add(mesh);
+    world.resource_mut::<ModelCache>().models.insert(
+        key,
+        CachedModel {
+            mesh: handle,
+            materials: materials.clone(),
+            sources,
+            warnings: import_warnings,
+        },
+    );
+    Ok((handle, materials))
+}
+
+/// xorshift64*: a small deterministic generator, so a seed always gives the same scatter.
+struct XorShift(u64);
+
+impl XorShift {
+    fn new(seed: u64) -> Self {
+        Self(seed ^ 0x9E37_79B9_7F4A_7C15 | 1)
+    }
+
+    fn next(&mut self) -> u64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
+    }
+
+    /// Uniform in [0, 1).
+    fn unit(&mut self) -> f32 {
+        (self.next() >> 40) as f32 / (1u64 << 24) as f32
+    }
+
+    /// Uniform in [-1, 1).
+    fn signed(&mut self) -> f32 {
+        self.unit() * 2.0 - 1.0
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::load_scene;
+    use bevy_ecs::hierarchy::ChildOf;
+    use crate::{
+        assets::{Assets, MeshData, TextureData},
+        render::{CockpitLayer, Mesh},
+        transform::Transform,
+    };
+    use glam::{Quat, Vec3};
+    use std::path::PathBuf;
+
+    fn world() -> World {
+        let mut world = World::new();
+        world.init_resource::<Assets<MeshData>>();
+        world.init_resource::<Assets<TextureData>>();
+        world
+    }
+
+    fn scenes() -> PathBuf {
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("../assets/scenes")
+    }
+
+    #[test]
+    fn default_scene_puts_the_cockpit_on_the_camera_with_the_seed_transform() {
+        let mut world = world();
+        let camera = load_scene(&mut world, &scenes().join("cockpit.ron"));
+        let camera = camera.map_err(|e| e.to_string());
+        assert!(camera.is_ok(), "the default scene loads: {camera:?}");
+        let mut q = world.query::<(
+            &SceneEntity,
+            &Transform,
+            &ChildOf,
+            Option<&CockpitLayer>,
+            Option<&Mesh>,
+        )>();
+        let cockpit = q.iter(&world).find(|(e, ..)| e.name == "cockpit");
+        let Some((_, t, parent, layer, mesh)) = cockpit else {
+            panic!("a `cockpit` entity with a parent");
+        };
+        assert_eq!(
+            Ok(parent.parent()),
+            camera,
+            "the cockpit is a child of the player camera"
+        );
+        assert!(
+            layer.is_some() && mesh.is_some(),
+            "drawn, in the cockpit layer"
+        );
+        assert!((t.translation - Vec3::new(0.0, -0.8, 2.1)).length() < 1e-6);
+        assert!((t.scale - Vec3::splat(0.05)).length() < 1e-6);
+        assert!(
+            t.rotation
+                .angle_between(Quat::from_rotation_y(std::f32::consts::PI))
+                < 1e-4,
+            "180° about Y"
+        );
+    }
+
+    #[test]
+    fn stress_scene_has_ten_thousand_entities() {
+        let mut world = world();
+        let loaded =
+            load_scene(&mut world, &scenes().join("stress.ron")).map_err(|e| e.to_string());
+        assert!(loaded.is_ok(), "{loaded:?}");
+        let drawn = world.query::<&Mesh>().iter(&world).count();
+        assert!(drawn >= 10_000, "10,000 asteroids and the cockpit: {drawn}");
+    }
+
+    #[test]
+    fn a_broken_reload_keeps_the_current_scene_and_the_camera() {
+        let mut world = world();
+        let camera = load_scene(&mut world, &scenes().join("cockpit.ron")).ok();
+        let before = world.query::<&SceneEntity>().iter(&world).count();
+        if let Some(c) = camera
+            && let Some(mut t) = world.get_mut::<Transform>(c)
+        {
+            t.translation = Vec3::new(1.0, 2.0, 3.0);
+        }
+        let dir = std::env::temp_dir().join(format!("scene-reload-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).ok();
+        let broken = dir.join("broken.ron");
+        std::fs::write(&broken, "(entities: [(name: \"a\", mesh: \"nope.obj\")])").ok();
+        let err = load_scene(&mut world, &broken)
+            .map(|_| ())
+            .map_err(|e| e.to_string());
+        assert!(
+            err.as_ref()
+                .is_err_and(|e| e.contains("broken.ron:1") && e.contains("nope.obj")),
+            "{err:?}"
+        );
+        assert_eq!(
+            world.query::<&SceneEntity>().iter(&world).count(),
+            before,
+            "nothing was removed"
+        );
+        let again = load_scene(&mut world, &scenes().join("cockpit.ron")).ok();
+        assert_eq!(again, camera, "a reload keeps the camera entity");
+        let t = again
+            .and_then(|c| world.get::<Transform>(c))
+            .map(|t| t.translation);
+        assert_eq!(t, Some(Vec3::new(1.0, 2.0, 3.0)), "… and where it is");
+        assert_eq!(
+            world.query::<&SceneEntity>().iter(&world).count(),
+            before,
+            "old entities replaced, not added to"
+        );
+    }
+
+    #[test]
+    fn unknown_parents_and_cycles_are_errors_on_their_line() {
+        let dir = std::env::temp_dir().join(format!("scene-parents-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).ok();
+        let rock = scenes().join("../asteroids/asteroid_a.obj");
+        let rock = rock.to_string_lossy();
+        let cases = [
+            (
+                format!(
+                    "(entities: [\n(name: \"a\", mesh: \"{rock}\", parent: \"b\"),\n(name: \"b\", mesh: \"{rock}\", parent: \"a\"),\n])"
+                ),
+                ":2: entity `a` is its own ancestor",
+            ),
+            (
+                format!("(entities: [\n\n(name: \"a\", mesh: \"{rock}\", parent: \"zz\"),\n])"),
+                ":3: entity `a`: parent `zz`",
+            ),
+        ];
+        for (i, (text, want)) in cases.iter().enumerate() {
+            let path = dir.join(format!("case{i}.ron"));
+            std::fs::write(&path, text).ok();
+            let err = load_scene(&mut world(), &path)
+                .map(|_| ())
+                .map_err(|e| e.to_string());
+            assert!(
+                err.as_ref().is_err_and(|e| e.contains(want)),
+                "expected {want:?}, got {err:?}"
+            );
+        }
+    }
+}
