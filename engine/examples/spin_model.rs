@@ -19,7 +19,7 @@ use engine::render::{
 };
 use engine::scene::{ScenePlugin, TextureLimits, spawn_model};
 use engine::transform::{Transform, TransformPlugin};
-use bevy_ecs::prelude::*;
+use bevy_ecs::prelude::{Component, Entity, Query, Res};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -122,7 +122,7 @@ pub fn build_app(model: &Path, limits: Option<TextureLimits>) -> Result<(App, En
         .map(|m| m.mesh)
         .or_else(|| {
             let children = world.get::<bevy_ecs::hierarchy::Children>(root)?;
-            let first = children.iter().next()?;
+            let first = *children.first()?;
             world.get::<engine::render::Mesh>(first).map(|m| m.mesh)
         })
         .and_then(|h| {
