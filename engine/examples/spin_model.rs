@@ -10,6 +10,7 @@
 //! Paths are relative to the current folder; the default model is the repository's
 //! `assets/asteroids/asteroid_a.obj`. Exit 0 with the PNG written, 1 with an `error:` line.
 use anyhow::{Context as _, Result, bail};
+use bevy_ecs::prelude::{Component, Entity, Query, Res};
 use engine::app::{App, Update};
 use engine::camera::{Camera, CameraPlugin};
 use engine::input::InputPlugin;
@@ -19,7 +20,6 @@ use engine::render::{
 };
 use engine::scene::{ScenePlugin, TextureLimits, spawn_model};
 use engine::transform::{Transform, TransformPlugin};
-use bevy_ecs::prelude::{Component, Entity, Query, Res};
 use glam::Vec3;
 use std::path::{Path, PathBuf};
 use std::time::Duration;
@@ -106,7 +106,9 @@ pub fn build_app(model: &Path, limits: Option<TextureLimits>) -> Result<(App, En
         RenderPlugin,
         ScenePlugin,
     ));
-    app.insert_resource(engine::app::Time::fixed(Duration::from_secs_f64(1.0 / 60.0)));
+    app.insert_resource(engine::app::Time::fixed(Duration::from_secs_f64(
+        1.0 / 60.0,
+    )));
     if let Some(limits) = limits {
         app.insert_resource(limits);
     }

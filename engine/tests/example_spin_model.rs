@@ -40,7 +40,14 @@ fn the_example_writes_a_png_of_the_model() {
     };
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("spin.png");
-    let args = ["--out", out.to_str().unwrap(), "--frames", "5", "--size", "128x96"];
+    let args = [
+        "--out",
+        out.to_str().unwrap(),
+        "--frames",
+        "5",
+        "--size",
+        "128x96",
+    ];
     let options = Options::parse(args.map(str::to_owned)).unwrap();
     run(&options, &ctx).unwrap();
     let image = image::open(&out).unwrap().to_rgba8();

@@ -7,7 +7,7 @@ use engine::app::App;
 use engine::assets::{Assets, Handle, MeshData, TextureData};
 use engine::render::{Material, Mesh};
 use engine::scene::{
-    HotReload, ScenePlugin, SceneInfo, load_scene, reload_changed_assets, spawn_model,
+    HotReload, SceneInfo, ScenePlugin, load_scene, reload_changed_assets, spawn_model,
 };
 use engine::transform::Transform;
 use std::path::Path;
@@ -140,7 +140,9 @@ fn an_edited_obj_mtl_and_texture_are_swapped_in() {
     assert!(report.errors.is_empty(), "{:?}", report.errors);
     assert_eq!(first_pixel(&world, s.texture), vec![0, 0, 255, 255]);
     assert_eq!(
-        world.resource::<Assets<TextureData>>().generation(s.texture),
+        world
+            .resource::<Assets<TextureData>>()
+            .generation(s.texture),
         Some(1)
     );
 
@@ -148,7 +150,11 @@ fn an_edited_obj_mtl_and_texture_are_swapped_in() {
     let report = reload_changed_assets(&mut world);
     assert!(report.errors.is_empty(), "{:?}", report.errors);
     let material = world.get::<Material>(s.entity).unwrap();
-    assert_eq!(material.diffuse_color, glam::Vec3::splat(0.5), "the MTL's new Kd");
+    assert_eq!(
+        material.diffuse_color,
+        glam::Vec3::splat(0.5),
+        "the MTL's new Kd"
+    );
     assert_eq!(material.diffuse, Some(s.texture), "same texture handle");
 }
 
@@ -173,8 +179,15 @@ fn broken_edits_keep_the_last_good_assets_and_name_file_and_line() {
         "names the OBJ and its line: {errors:?}"
     );
     assert_eq!(triangles(&world, mesh), 1, "the last good mesh stays");
-    assert_eq!(world.resource::<Assets<MeshData>>().generation(mesh), Some(0));
-    let shown = world.resource::<SceneInfo>().error.clone().unwrap_or_default();
+    assert_eq!(
+        world.resource::<Assets<MeshData>>().generation(mesh),
+        Some(0)
+    );
+    let shown = world
+        .resource::<SceneInfo>()
+        .error
+        .clone()
+        .unwrap_or_default();
     assert!(shown.contains("model.obj:8"), "on screen too: {shown:?}");
 
     std::fs::write(dir.path().join("skin.png"), b"not a png at all").unwrap();
@@ -185,7 +198,11 @@ fn broken_edits_keep_the_last_good_assets_and_name_file_and_line() {
         errors.iter().any(|e| e.contains("skin.png")),
         "names the texture: {errors:?}"
     );
-    assert_eq!(first_pixel(&world, texture), vec![255, 0, 0, 255], "old texture stays");
+    assert_eq!(
+        first_pixel(&world, texture),
+        vec![255, 0, 0, 255],
+        "old texture stays"
+    );
 
     edit(&dir.path().join("model.mtl"), MTL_BROKEN.as_bytes());
     edit(&dir.path().join("model.obj"), OBJ.as_bytes());
@@ -196,14 +213,22 @@ fn broken_edits_keep_the_last_good_assets_and_name_file_and_line() {
         "names the MTL and its line: {errors:?}"
     );
     let material = world.get::<Material>(entity).unwrap();
-    assert_eq!(material.diffuse_color, glam::Vec3::ONE, "old material stays");
+    assert_eq!(
+        material.diffuse_color,
+        glam::Vec3::ONE,
+        "old material stays"
+    );
 
     // Fixing everything clears the error; F6 (a scene reload) also picks up edits.
     edit(&dir.path().join("model.mtl"), MTL_GREY.as_bytes());
     png(&dir.path().join("skin.png"), [0, 255, 0]);
     touch(&dir.path().join("skin.png"));
     load_scene(&mut world, &dir.path().join("scene.ron")).unwrap();
-    let broken: Vec<_> = world.resource::<HotReload>().broken().map(|(p, _)| p.to_path_buf()).collect();
+    let broken: Vec<_> = world
+        .resource::<HotReload>()
+        .broken()
+        .map(|(p, _)| p.to_path_buf())
+        .collect();
     assert!(broken.is_empty(), "{broken:?}");
     assert_eq!(world.resource::<SceneInfo>().error, None);
     assert_eq!(first_pixel(&world, texture), vec![0, 255, 0, 255]);

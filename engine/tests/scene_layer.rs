@@ -94,8 +94,16 @@ fn kd_only_materials_give_each_submesh_its_colour() {
     assert_eq!(parts.len(), 2, "one drawn entity per submesh");
     parts.sort_by(|a, b| b.diffuse_color.x.total_cmp(&a.diffuse_color.x));
     assert_eq!(parts[0].diffuse_color, Vec3::new(0.8, 0.1, 0.1), "red's Kd");
-    assert_eq!(parts[1].diffuse_color, Vec3::new(0.1, 0.7, 0.2), "green's Kd");
-    assert_eq!(parts[1].glow_color, Vec3::new(0.0, 0.0, 0.5), "Ke without map_Ke");
+    assert_eq!(
+        parts[1].diffuse_color,
+        Vec3::new(0.1, 0.7, 0.2),
+        "green's Kd"
+    );
+    assert_eq!(
+        parts[1].glow_color,
+        Vec3::new(0.0, 0.0, 0.5),
+        "Ke without map_Ke"
+    );
     assert_eq!(parts[0].glow_color, Vec3::ZERO, "no Ke: no glow");
     assert!(
         parts.iter().all(|m| m.diffuse.is_none()),
@@ -110,7 +118,11 @@ fn a_scene_colour_overrides_the_mtl_and_keeps_the_rest() {
     let tinted = materials_of(&mut world, "tinted");
     assert_eq!(tinted.len(), 2);
     for m in &tinted {
-        assert_eq!(m.diffuse_color, Vec3::new(0.2, 0.2, 0.9), "the override wins");
+        assert_eq!(
+            m.diffuse_color,
+            Vec3::new(0.2, 0.2, 0.9),
+            "the override wins"
+        );
         assert_eq!(m.c_d, 0.7, "the scene's weight");
     }
     assert!(
@@ -173,7 +185,12 @@ fn spawn_model_returns_a_root_with_a_child_per_submesh() {
         .collect();
     assert!(colours.contains(&Vec3::new(0.8, 0.1, 0.1)), "{colours:?}");
     assert!(colours.contains(&Vec3::new(0.1, 0.7, 0.2)), "{colours:?}");
-    let one = spawn_model(&mut world, dir.path().join("crate.obj"), Transform::IDENTITY).unwrap();
+    let one = spawn_model(
+        &mut world,
+        dir.path().join("crate.obj"),
+        Transform::IDENTITY,
+    )
+    .unwrap();
     assert!(
         world.get::<Mesh>(one).is_some(),
         "a one-material model is drawn by its root"
@@ -194,7 +211,11 @@ fn a_broken_model_keeps_the_obj_error_with_its_line() {
     );
     // In a scene, the error names the scene line and keeps the same source.
     let scene = dir.path().join("s.ron");
-    std::fs::write(&scene, "(entities: [\n\n(name: \"x\", mesh: \"bad.obj\"),\n])").unwrap();
+    std::fs::write(
+        &scene,
+        "(entities: [\n\n(name: \"x\", mesh: \"bad.obj\"),\n])",
+    )
+    .unwrap();
     let err = load_scene(&mut World::new(), &scene).unwrap_err();
     let text = err.to_string();
     assert!(
@@ -221,7 +242,8 @@ fn a_fifo_or_endless_device_as_a_scene_is_an_error_naming_it() {
         let err = load_scene(&mut World::new(), &path).unwrap_err();
         assert!(matches!(err, SceneError::Read { .. }), "{err:?}");
         assert!(
-            err.to_string().contains(&*path.file_name().unwrap().to_string_lossy()),
+            err.to_string()
+                .contains(&*path.file_name().unwrap().to_string_lossy()),
             "names the file: {err}"
         );
         assert!(

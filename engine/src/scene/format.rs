@@ -320,7 +320,11 @@ mod tests {
     fn colour_overrides_parse_as_linear_rgb() {
         let text = r#"(entities: [(name: "a", mesh: "a.obj", material: (diffuse_color: (0.8, 0.1, 0.1), glow_color: (0, 1, 0)))])"#;
         let scene = SceneFile::parse(Path::new("s.ron"), text).map_err(|e| e.to_string());
-        let material = scene.as_ref().ok().and_then(|s| s.entities.first()).map(|e| &e.material);
+        let material = scene
+            .as_ref()
+            .ok()
+            .and_then(|s| s.entities.first())
+            .map(|e| &e.material);
         assert_eq!(
             material.map(|m| (m.diffuse_color, m.specular_color, m.glow_color)),
             Some((Some([0.8, 0.1, 0.1]), None, Some([0.0, 1.0, 0.0]))),

@@ -177,11 +177,7 @@ pub fn reload_changed_assets(world: &mut World) -> ReloadReport {
 
 /// Adds the textures that a new size limit changes: larger than it, or downscaled for an
 /// older, smaller one.
-fn refit_candidates(
-    world: &World,
-    limit: u32,
-    textures: &mut Vec<(PathBuf, Handle<TextureData>)>,
-) {
+fn refit_candidates(world: &World, limit: u32, textures: &mut Vec<(PathBuf, Handle<TextureData>)>) {
     let Some(store) = world.get_resource::<Assets<TextureData>>() else {
         return;
     };

@@ -560,12 +560,10 @@ pub(crate) fn part_material(
     overrides: &MaterialOverrides,
     warnings: &mut Vec<String>,
 ) -> Material {
-    let mut load = |given: Option<Handle<TextureData>>, mtl: &Option<PathBuf>, role: TextureRole| {
-        given.or_else(|| {
-            mtl.as_ref()
-                .map(|p| load_texture(world, p, role, warnings))
-        })
-    };
+    let mut load =
+        |given: Option<Handle<TextureData>>, mtl: &Option<PathBuf>, role: TextureRole| {
+            given.or_else(|| mtl.as_ref().map(|p| load_texture(world, p, role, warnings)))
+        };
     let diffuse = load(
         overrides.diffuse,
         &imported.diffuse_texture,
@@ -682,12 +680,11 @@ pub(crate) fn import_model(
     match path.extension().and_then(|e| e.to_str()) {
         Some(ext) if ext.eq_ignore_ascii_case("obj") => {
             let options = ImportOptions::default();
-            let model = assets::load_obj_cached(path, &options).map_err(|source| {
-                ModelError::Obj {
+            let model =
+                assets::load_obj_cached(path, &options).map_err(|source| ModelError::Obj {
                     path: path.to_path_buf(),
                     source,
-                }
-            })?;
+                })?;
             let dir = path.parent().unwrap_or(Path::new(""));
             let root = options.root_for(path);
             let mut sources = vec![path.to_path_buf()];
@@ -775,12 +772,12 @@ impl XorShift {
 mod tests {
     use super::*;
     use crate::scene::load_scene;
-    use bevy_ecs::hierarchy::ChildOf;
     use crate::{
         assets::{Assets, MeshData, TextureData},
         render::{CockpitLayer, Mesh},
         transform::Transform,
     };
+    use bevy_ecs::hierarchy::ChildOf;
     use glam::{Quat, Vec3};
     use std::path::PathBuf;
 
