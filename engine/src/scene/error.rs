@@ -76,11 +76,17 @@ pub enum SceneError {
         entity: String,
         /// Why the model failed; names the model file (and line).
         #[source]
-        source: ModelError,
+        source: Box<ModelError>,
     },
     /// A model given to [`spawn_model`](super::spawn_model) could not be loaded.
     #[error(transparent)]
-    Model(#[from] ModelError),
+    Model(Box<ModelError>),
+}
+
+impl From<ModelError> for SceneError {
+    fn from(e: ModelError) -> Self {
+        SceneError::Model(Box::new(e))
+    }
 }
 
 impl SceneError {

@@ -8,7 +8,7 @@
 //! [`reload_changed_assets`] polls at once (scene loading calls it, so F6 picks up edits too).
 use super::components::{ModelCache, ModelPart, SceneInfo, TextureLimits};
 use super::error::ReloadError;
-use super::spawn::{import_model, part_material};
+use super::spawn::{ImportedModel, import_model, part_material};
 use crate::assets::{Assets, Handle, MeshData, TextureData, load_texture};
 use crate::render::Material;
 use bevy_ecs::prelude::*;
@@ -218,7 +218,12 @@ fn reload_model(world: &mut World, key: &Path, report: &mut ReloadReport) {
     else {
         return;
     };
-    let (mesh, materials, sources, warnings) = match import_model(key) {
+    let ImportedModel {
+        mesh,
+        materials,
+        sources,
+        warnings,
+    } = match import_model(key) {
         Ok(loaded) => loaded,
         Err(source) => {
             fail(world, key, ReloadError::Model { source }, report);

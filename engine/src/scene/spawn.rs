@@ -426,7 +426,7 @@ impl Loader<'_> {
                     path: self.scene_path.to_path_buf(),
                     line: self.line_of(name),
                     entity: name.to_owned(),
-                    source,
+                    source: Box::new(source),
                 }
             })?;
         let texture = |this: &mut Self, given: &Option<String>, role| {
@@ -672,11 +672,19 @@ pub(crate) fn load_texture(
     handle
 }
 
-/// Imports a model file without touching any store: the mesh, its slots' MTL materials, the
-/// files it was made from (model first) and its import warnings.
-pub(crate) fn import_model(
-    path: &Path,
-) -> Result<(MeshData, Vec<assets::Material>, Vec<PathBuf>, Vec<String>), ModelError> {
+/// A model file read from disk, not yet in any store.
+pub(crate) struct ImportedModel {
+    pub mesh: MeshData,
+    /// One per submesh slot.
+    pub materials: Vec<assets::Material>,
+    /// The files it was made from, model first, then its MTL files.
+    pub sources: Vec<PathBuf>,
+    /// Its import warnings.
+    pub warnings: Vec<String>,
+}
+
+/// Imports a model file without touching any store.
+pub(crate) fn import_model(path: &Path) -> Result<ImportedModel, ModelError> {
     match path.extension().and_then(|e| e.to_str()) {
         Some(ext) if ext.eq_ignore_ascii_case("obj") => {
             let options = ImportOptions::default();
@@ -695,7 +703,12 @@ pub(crate) fn import_model(
                     .filter_map(|lib| assets::resolve_texture_path(dir, lib, &root).ok()),
             );
             let warnings = model.report.messages();
-            Ok((model.mesh, model.materials, sources, warnings))
+            Ok(ImportedModel {
+                mesh: model.mesh,
+                materials: model.materials,
+                sources,
+                warnings,
+            })
         }
         Some(ext) if ext.eq_ignore_ascii_case("t3d") => {
             let file = assets::read_t3d(path).map_err(|source| ModelError::T3d {
@@ -703,12 +716,12 @@ pub(crate) fn import_model(
                 source,
             })?;
             let slots = file.mesh.material_names.len();
-            Ok((
-                file.mesh,
-                vec![assets::Material::default(); slots],
-                vec![path.to_path_buf()],
-                Vec::new(),
-            ))
+            Ok(ImportedModel {
+                mesh: file.mesh,
+                materials: vec![assets::Material::default(); slots],
+                sources: vec![path.to_path_buf()],
+                warnings: Vec::new(),
+            })
         }
         _ => Err(ModelError::UnsupportedExtension {
             path: path.to_path_buf(),
@@ -727,7 +740,12 @@ pub(crate) fn load_model(
     if let Some(hit) = world.resource::<ModelCache>().models.get(&key) {
         return Ok((hit.mesh, hit.materials.clone()));
     }
-    let (mesh, materials, sources, import_warnings) = import_model(path)?;
+    let ImportedModel {
+        mesh,
+        materials,
+        sources,
+        warnings: import_warnings,
+    } = import_model(path)?;
     warnings.extend(import_warnings.iter().cloned());
     let handle = world.resource_mut::<Assets<MeshData>>().add(mesh);
     world.resource_mut::<ModelCache>().models.insert(
