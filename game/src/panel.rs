@@ -6,7 +6,10 @@ use crate::{
 };
 use bevy_ecs::prelude::*;
 use engine::{
-    render::{AmbientLight, DebugView, DirectionalLight, FrameStats, Material, ShaderStatus},
+    render::{
+        AmbientLight, DebugView, DirectionalLight, FrameStats, GpuAssetStats, Material,
+        ShaderStatus,
+    },
     transform::Transform,
 };
 use glam::{EulerRot, Quat, Vec3};
@@ -140,6 +143,16 @@ impl Panel {
             "{} draw calls · {} instances · {} triangles",
             stats.draw_calls, stats.instances, stats.triangles
         ));
+        if let Some(gpu) = world.get_resource::<GpuAssetStats>() {
+            ui.label(format!(
+                "GPU: {} meshes · {} textures · {} texture sets · {} material slots · {:.1} MB",
+                gpu.meshes,
+                gpu.textures,
+                gpu.texture_sets,
+                gpu.material_slots,
+                gpu.total_bytes() as f64 / 1e6
+            ));
+        }
         if let Some(info) = world.get_resource::<SceneInfo>() {
             ui.label(format!(
                 "{} · {} entities",

@@ -129,7 +129,10 @@ impl<T: Send + Sync + 'static> Assets<T> {
     /// `None` (and stores nothing) when the handle is not in this store or was removed.
     pub fn replace(&mut self, handle: Handle<T>, asset: T) -> Option<T> {
         let slot = self.slots.get_mut(handle.index as usize)?;
-        let old = slot.asset.as_mut().map(|old| std::mem::replace(old, asset))?;
+        let old = slot
+            .asset
+            .as_mut()
+            .map(|old| std::mem::replace(old, asset))?;
         slot.generation = slot.generation.wrapping_add(1);
         Some(old)
     }
@@ -301,12 +304,19 @@ mod tests {
         assert_eq!(assets.generation(h), Some(0));
         assert_eq!(assets.path(h), Some(f.canonicalize().unwrap().as_path()));
         assert_eq!(assets.replace(h, b"two".to_vec()).unwrap(), b"one");
-        assert_eq!(assets.generation(h), Some(1), "replace bumps the generation");
+        assert_eq!(
+            assets.generation(h),
+            Some(1),
+            "replace bumps the generation"
+        );
         assert_eq!(assets.get(h).unwrap(), b"two");
         assert_eq!(assets.remove(h).unwrap(), b"two");
         assert!(assets.get(h).is_none(), "a removed asset is gone");
         assert_eq!(assets.generation(h), None);
-        assert!(assets.replace(h, Vec::new()).is_none(), "nothing replaces a removed asset");
+        assert!(
+            assets.replace(h, Vec::new()).is_none(),
+            "nothing replaces a removed asset"
+        );
         assert_eq!(assets.len(), 0);
         let again = assets.get_or_load(&f, |p| std::fs::read(p)).unwrap();
         assert_ne!(again, h, "handles are never reused");

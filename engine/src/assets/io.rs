@@ -59,7 +59,11 @@ fn kind_of(meta: &std::fs::Metadata) -> &'static str {
             return "a device";
         }
     }
-    if meta.is_dir() { "a directory" } else { "not a file" }
+    if meta.is_dir() {
+        "a directory"
+    } else {
+        "not a file"
+    }
 }
 
 /// Checks that `path` (after following symlinks) is a regular file of at most `max_bytes`
@@ -144,7 +148,10 @@ mod tests {
         std::fs::write(&f, b"v 0 0 0\n").unwrap();
         assert_eq!(read_regular_file(&f, 100).unwrap(), b"v 0 0 0\n");
         let err = read_regular_file(&f, 4).unwrap_err();
-        assert!(matches!(err, FileReadError::TooLarge { limit: 4, .. }), "{err}");
+        assert!(
+            matches!(err, FileReadError::TooLarge { limit: 4, .. }),
+            "{err}"
+        );
         assert!(err.to_string().contains("a.obj"), "names the file: {err}");
     }
 
@@ -152,7 +159,10 @@ mod tests {
     fn refuses_directories() {
         let dir = tempfile::tempdir().unwrap();
         let err = read_regular_file(dir.path(), 100).unwrap_err();
-        assert!(matches!(err, FileReadError::NotARegularFile { .. }), "{err}");
+        assert!(
+            matches!(err, FileReadError::NotARegularFile { .. }),
+            "{err}"
+        );
     }
 
     #[cfg(unix)]
@@ -163,10 +173,19 @@ mod tests {
         std::os::unix::fs::symlink("/dev/zero", &link).unwrap();
         let err = read_regular_file(&link, MAX_MESH_FILE_BYTES).unwrap_err();
         assert!(
-            matches!(err, FileReadError::NotARegularFile { kind: "a device", .. }),
+            matches!(
+                err,
+                FileReadError::NotARegularFile {
+                    kind: "a device",
+                    ..
+                }
+            ),
             "{err}"
         );
-        assert!(err.to_string().contains("zero.obj"), "names the file: {err}");
+        assert!(
+            err.to_string().contains("zero.obj"),
+            "names the file: {err}"
+        );
     }
 
     #[cfg(unix)]

@@ -117,6 +117,9 @@ pub struct Renderer {
     warned_released: HashSet<(bool, u32, u32)>,
     pending_meshes: Vec<Handle<MeshData>>,
     pending_textures: Vec<Handle<TextureData>>,
+    /// Uploads released CPU copies this frame: once their staging buffers are gone (the next
+    /// frame), the freed pages go back to the system.
+    trim_heap: bool,
     instance_buffer: Option<wgpu::Buffer>,
     instance_capacity: u64,
     targets: Option<FrameTargets>,
@@ -213,6 +216,7 @@ impl Renderer {
             texture_sets: HashMap::new(),
             material_slots,
             frame: 0,
+            trim_heap: false,
             last_sweep: 0,
             warned_released: HashSet::new(),
             pending_meshes: Vec::new(),
@@ -301,6 +305,11 @@ impl Renderer {
         }
         if !self.config.no_hot_reload {
             self.pipelines.poll_changes(&self.ctx.device);
+        }
+        if std::mem::take(&mut self.trim_heap) {
+            // The previous frame's uploads have been submitted and their staging buffers
+            // dropped by now; with the released CPU copies they were the largest allocations.
+            super::heap::return_freed_memory();
         }
         let prepare_start = Instant::now();
         let samples = self
@@ -654,9 +663,7 @@ impl Renderer {
                 }
             }
         }
-        // The released copies were the largest allocations the process made: give their pages
-        // back, so resident memory follows what the GPU holds.
-        super::heap::return_freed_memory();
+        self.trim_heap = true;
         let held = self.gpu_assets();
         log::info!(
             "GPU assets: {} meshes ({:.1} MB), {} textures ({:.1} MB), {} texture sets, {} \

@@ -23,9 +23,7 @@ pub use format::{
     CameraDesc, EntityDesc, Layer, MaterialDesc, ScatterDesc, SceneFile, SunDesc, TransformDesc,
 };
 pub use reload::{HotReload, ReloadReport, hot_reload, reload_changed_assets};
-pub use spawn::{
-    PreparedScene, apply_scene, material_from_imported, prepare_scene, spawn_model, sun_direction,
-};
+pub use spawn::{PreparedScene, apply_scene, prepare_scene, spawn_model, sun_direction};
 
 use crate::app::{App, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;

@@ -529,28 +529,6 @@ fn spawn_parts(
     }
 }
 
-/// The render [`Material`] of an imported MTL material drawn with the given textures: `Kd`,
-/// `Ks`, `Ke` become the diffuse, specular and glow colours (a missing map samples white, so
-/// the factor decides), `Ns` the specular exponent, and the term weights are the engine's
-/// defaults.
-pub fn material_from_imported(
-    imported: &assets::Material,
-    diffuse: Option<Handle<TextureData>>,
-    specular: Option<Handle<TextureData>>,
-    glow: Option<Handle<TextureData>>,
-) -> Material {
-    Material {
-        diffuse,
-        specular,
-        glow,
-        shininess: imported.shininess,
-        diffuse_color: Vec3::from(imported.diffuse_factor),
-        specular_color: Vec3::from(imported.specular_factor),
-        glow_color: Vec3::from(imported.glow_factor),
-        ..Material::default()
-    }
-}
-
 /// The material of one part: the MTL material with its textures loaded, then what `overrides`
 /// says. A texture given in the overrides for a role the MTL has no map for gets a white
 /// colour (the texture decides) unless a colour is given too.
@@ -575,7 +553,7 @@ pub(crate) fn part_material(
         TextureRole::Specular,
     );
     let glow = load(overrides.glow, &imported.glow_texture, TextureRole::Glow);
-    let mut m = material_from_imported(imported, diffuse, specular, glow);
+    let mut m = Material::from_imported(imported, diffuse, specular, glow);
     let colour = |given: Option<Vec3>,
                   scene_texture: Option<Handle<TextureData>>,
                   mtl_texture: &Option<PathBuf>,
