@@ -47,16 +47,10 @@ pub struct Size {
     pub height: u32,
 }
 
-/// `assets/scenes/cockpit.ron`, found next to the working directory or the source tree.
+/// `assets/scenes/cockpit.ron` under the working directory or its nearest ancestor that has it.
 fn default_scene() -> PathBuf {
     let relative = PathBuf::from("assets/scenes/cockpit.ron");
-    if relative.exists() {
-        return relative;
-    }
-    let in_tree = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-        .join("..")
-        .join(&relative);
-    if in_tree.exists() { in_tree } else { relative }
+    engine::assets::io::find_in_ancestors(&relative).unwrap_or(relative)
 }
 
 /// Parses `WxH`, both between 1 and 16384.

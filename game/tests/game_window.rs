@@ -14,7 +14,7 @@ use std::{
     time::{Duration, Instant},
 };
 use x11rb::{
-    connection::Connection,
+    connection::{Connection, RequestConnection},
     protocol::xproto::{self, ConnectionExt as _},
     rust_connection::RustConnection,
 };
@@ -119,6 +119,40 @@ fn wait_for<T>(
 }
 
 /// A top-level window whose name is `title`.
+/// XTEST's FakeInput: pointer motion or a button, as if from the real device (winit reads
+/// input through XInput2, which ignores events sent with SendEvent). Written out here rather
+/// than through x11rb's `xtest` feature, which would give the x11rb that winit uses in the game
+/// other features than `cargo build -p game` gives it, and so a second build of the window layer.
+fn xtest_fake_input(
+    conn: &RustConnection,
+    kind: u8,
+    detail: u8,
+    root: xproto::Window,
+    x: i16,
+    y: i16,
+) {
+    let major = conn
+        .extension_information("XTEST")
+        .expect("query XTEST")
+        .expect("the X server has XTEST")
+        .major_opcode;
+    const FAKE_INPUT: u8 = 2;
+    let mut request = [0u8; 36];
+    request[0] = major;
+    request[1] = FAKE_INPUT;
+    request[2..4].copy_from_slice(&9u16.to_ne_bytes()); // length in 4-byte units
+    request[4] = kind;
+    request[5] = detail;
+    // time 0 (now) at 8..12
+    request[12..16].copy_from_slice(&root.to_ne_bytes());
+    request[24..26].copy_from_slice(&x.to_ne_bytes());
+    request[26..28].copy_from_slice(&y.to_ne_bytes());
+    // device 0 at 35: the core pointer
+    conn.send_request_without_reply(&[std::io::IoSlice::new(&request)], Vec::new())
+        .expect("send FakeInput");
+    conn.flush().expect("flush FakeInput");
+}
+
 fn find_window(conn: &RustConnection, root: xproto::Window, title: &str) -> Option<xproto::Window> {
     let tree = conn.query_tree(root).ok()?.reply().ok()?;
     tree.children.into_iter().find(|&w| {
@@ -394,6 +428,40 @@ fn the_game_flies_opens_the_panel_screenshots_resizes_and_closes_in_a_real_windo
         assert!(
             share > 0.4,
             "{}: after the focus was lost the panel stays open ({share:.2} of the top left is panel)",
+            path.display()
+        );
+    }
+
+    // A click into the world (right of the panel) grabs the cursor again: the panel closes.
+    let seen = shots(&dir).len();
+    let (w, h) = RESIZED;
+    let at = conn
+        .translate_coordinates(window, root, (w * 3 / 4) as i16, (h / 2) as i16)
+        .unwrap()
+        .reply()
+        .expect("the window's position on the screen");
+    for (kind, detail) in [
+        (xproto::MOTION_NOTIFY_EVENT, 0),
+        (xproto::BUTTON_PRESS_EVENT, 1),
+        (xproto::BUTTON_RELEASE_EVENT, 1),
+    ] {
+        xtest_fake_input(&conn, kind, detail, root, at.dst_x, at.dst_y);
+        std::thread::sleep(Duration::from_millis(100));
+    }
+    let after_click = wait_for(
+        "two screenshots after a click into the world",
+        &mut game,
+        &stderr_path,
+        || {
+            let s: Vec<PathBuf> = shots(&dir).into_iter().skip(seen).map(|(_, p)| p).collect();
+            (s.len() >= 3).then_some(s)
+        },
+    );
+    for path in &after_click[1..3] {
+        let share = panel_share(&load(path), 40..260, 60..200);
+        assert!(
+            share < 0.2,
+            "{}: a click into the world flies again and closes the panel ({share:.2} of the top left is panel)",
             path.display()
         );
     }

@@ -136,6 +136,22 @@ pub fn read_regular_text_file(path: &Path, max_bytes: u64) -> Result<String, Fil
     })
 }
 
+/// `relative` as it is when it exists from the working directory, else under the nearest
+/// ancestor of the working directory that has it; `None` when none does. A program started
+/// anywhere inside a project tree (`cargo run` from a crate's folder, or `cargo test`, which runs
+/// in the package's folder) finds the project's `shaders/` or `assets/` this way, without a
+/// build-time path baked into the binary.
+pub fn find_in_ancestors(relative: &Path) -> Option<PathBuf> {
+    if relative.exists() {
+        return Some(relative.to_path_buf());
+    }
+    let cwd = std::env::current_dir().ok()?;
+    cwd.ancestors()
+        .skip(1)
+        .map(|dir| dir.join(relative))
+        .find(|candidate| candidate.exists())
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]

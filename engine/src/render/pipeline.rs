@@ -208,18 +208,17 @@ pub fn validate_wgsl(file: &str, source: &str) -> Result<naga::Module, ShaderErr
     Ok(module)
 }
 
-/// Where shaders are read from: `ENGINE_SHADER_DIR`, else `./shaders`, else the source tree's
-/// `shaders/`; `None` (embedded copies only) when none exists.
+/// Where shaders are read from: `ENGINE_SHADER_DIR`, else `shaders/` in the working directory
+/// or its nearest ancestor that has one; `None` (embedded copies only) when none exists.
 pub fn default_shader_dir() -> Option<PathBuf> {
-    let candidates = [
-        std::env::var_os("ENGINE_SHADER_DIR").map(PathBuf::from),
-        Some(PathBuf::from("shaders")),
-        Some(Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders")),
-    ];
-    candidates
-        .into_iter()
-        .flatten()
-        .find(|d| d.join(SHADERS[0].0).is_file())
+    if let Some(dir) = std::env::var_os("ENGINE_SHADER_DIR").map(PathBuf::from)
+        && dir.join(SHADERS[0].0).is_file()
+    {
+        return Some(dir);
+    }
+    let first = Path::new("shaders").join(SHADERS[0].0);
+    let found = crate::assets::io::find_in_ancestors(&first)?;
+    found.parent().map(Path::to_path_buf)
 }
 
 /// What a pipeline variant is built for.
@@ -540,6 +539,24 @@ fn build_pipeline(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// `cargo test` runs in `engine/`: the search up from the working directory finds the
+    /// project's `shaders/` one level up, as `cargo run` from a crate's folder does.
+    #[test]
+    fn the_shader_folder_is_found_from_a_crate_folder() {
+        if std::env::var_os("ENGINE_SHADER_DIR").is_some() {
+            eprintln!("skipped: ENGINE_SHADER_DIR is set");
+            return;
+        }
+        let found = default_shader_dir().expect("shaders/ found above engine/");
+        let expected = Path::new(env!("CARGO_MANIFEST_DIR")).join("../shaders");
+        assert_eq!(
+            std::fs::canonicalize(&found).ok(),
+            std::fs::canonicalize(&expected).ok(),
+            "found {}",
+            found.display()
+        );
+    }
 
     /// Every `.wgsl` in `shaders/` parses and validates (no GPU needed).
     #[test]
