@@ -153,15 +153,6 @@ impl Game {
             format: Some(linear),
             ..Default::default()
         });
-        let unpadded = width * 4;
-        let padded = unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT)
-            * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-        let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("window screenshot readback"),
-            size: u64::from(padded) * u64::from(height),
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
         let mut encoder = ctx
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
@@ -186,45 +177,8 @@ impl Game {
             &linear_view,
             (width, height),
         );
-        encoder.copy_texture_to_buffer(
-            wgpu::TexelCopyTextureInfo {
-                texture: &texture,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
-            wgpu::TexelCopyBufferInfo {
-                buffer: &buffer,
-                layout: wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(padded),
-                    rows_per_image: Some(height),
-                },
-            },
-            extent,
-        );
-        ctx.queue.submit([encoder.finish()]);
-        let slice = buffer.slice(..);
-        let (tx, rx) = std::sync::mpsc::channel();
-        slice.map_async(wgpu::MapMode::Read, move |r| {
-            let _ = tx.send(r);
-        });
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .context("waiting for the screenshot")?;
-        rx.recv()
-            .context("reading the screenshot back")?
+        let mut pixels = engine::render::read_back_rgba8(&ctx, encoder, &texture, width, height)
             .context("reading the screenshot back")?;
-        anyhow::ensure!(!ctx.is_lost(), "the GPU device was lost");
-        let mapped = slice
-            .get_mapped_range()
-            .context("reading the screenshot back")?;
-        let mut pixels = Vec::with_capacity((unpadded * height) as usize);
-        for row in mapped.chunks(padded as usize).take(height as usize) {
-            pixels.extend_from_slice(&row[..unpadded as usize]);
-        }
-        drop(mapped);
-        buffer.unmap();
         if swap_red_blue {
             for pixel in pixels.chunks_exact_mut(4) {
                 pixel.swap(0, 2);

@@ -1,4 +1,5 @@
 //! Headless capture: render a frame into an offscreen texture and read it back as RGBA8.
+use super::context::GpuContext;
 use super::error::RenderError;
 use super::renderer::{RenderTarget, Renderer};
 use crate::app::App;
@@ -133,15 +134,6 @@ pub fn capture_world(
         label: Some("capture target view"),
         ..Default::default()
     });
-    let unpadded = width * 4;
-    let padded =
-        unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
-    let buffer = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("capture readback"),
-        size: u64::from(padded) * u64::from(height),
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
     let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
         label: Some("capture encoder"),
     });
@@ -155,9 +147,33 @@ pub fn capture_world(
         },
         &mut encoder,
     )?;
+    let pixels = read_back_rgba8(&ctx, encoder, &texture, width, height)?;
+    image::RgbaImage::from_raw(width, height, pixels)
+        .ok_or_else(|| RenderError::Readback("short readback".to_owned()))
+}
+
+/// Copies mip 0 of `texture` (four bytes a texel, `width × height`) into a readback buffer at
+/// the end of `encoder`, submits it, waits for the GPU and returns the texels with the rows
+/// unpadded, top row first. Both the offscreen capture and a window's screenshot end with it.
+pub fn read_back_rgba8(
+    ctx: &GpuContext,
+    mut encoder: wgpu::CommandEncoder,
+    texture: &wgpu::Texture,
+    width: u32,
+    height: u32,
+) -> Result<Vec<u8>, RenderError> {
+    let unpadded = width * 4;
+    let padded =
+        unpadded.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT;
+    let buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("capture readback"),
+        size: u64::from(padded) * u64::from(height),
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
     encoder.copy_texture_to_buffer(
         wgpu::TexelCopyTextureInfo {
-            texture: &texture,
+            texture,
             mip_level: 0,
             origin: wgpu::Origin3d::ZERO,
             aspect: wgpu::TextureAspect::All,
@@ -170,7 +186,11 @@ pub fn capture_world(
                 rows_per_image: Some(height),
             },
         },
-        size,
+        wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: 1,
+        },
     );
     ctx.queue.submit([encoder.finish()]);
     let slice = buffer.slice(..);
@@ -178,7 +198,7 @@ pub fn capture_world(
     slice.map_async(wgpu::MapMode::Read, move |r| {
         let _ = tx.send(r);
     });
-    device
+    ctx.device
         .poll(wgpu::PollType::wait_indefinitely())
         .map_err(|e| RenderError::Readback(e.to_string()))?;
     rx.recv()
@@ -196,6 +216,5 @@ pub fn capture_world(
     }
     drop(mapped);
     buffer.unmap();
-    image::RgbaImage::from_raw(width, height, pixels)
-        .ok_or_else(|| RenderError::Readback("short readback".to_owned()))
+    Ok(pixels)
 }

@@ -43,7 +43,9 @@ pub use resources::{
 };
 
 #[cfg(feature = "render")]
-pub use capture::{CAPTURE_FORMAT, OffscreenTarget, capture_app_frame, capture_world};
+pub use capture::{
+    CAPTURE_FORMAT, OffscreenTarget, capture_app_frame, capture_world, read_back_rgba8,
+};
 #[cfg(feature = "render")]
 pub use context::GpuContext;
 #[cfg(feature = "render")]
