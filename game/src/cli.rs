@@ -47,7 +47,8 @@ pub struct Size {
     pub height: u32,
 }
 
-/// `assets/scenes/cockpit.ron` under the working directory or its nearest ancestor that has it.
+/// `assets/scenes/cockpit.ron` under the working directory or its nearest ancestor that has it,
+/// else beside the game binary's nearest ancestor that has it (see `find_in_ancestors`).
 fn default_scene() -> PathBuf {
     let relative = PathBuf::from("assets/scenes/cockpit.ron");
     engine::assets::io::find_in_ancestors(&relative).unwrap_or(relative)

@@ -137,19 +137,29 @@ pub fn read_regular_text_file(path: &Path, max_bytes: u64) -> Result<String, Fil
 }
 
 /// `relative` as it is when it exists from the working directory, else under the nearest
-/// ancestor of the working directory that has it; `None` when none does. A program started
-/// anywhere inside a project tree (`cargo run` from a crate's folder, or `cargo test`, which runs
-/// in the package's folder) finds the project's `shaders/` or `assets/` this way, without a
-/// build-time path baked into the binary.
+/// ancestor of the working directory that has it, else under the nearest ancestor of the running
+/// program's folder that has it; `None` when none does. A program started anywhere inside a
+/// project tree (`cargo run` from a crate's folder, `cargo test`, which runs in the package's
+/// folder), or a binary of the project's `target/` started from anywhere, finds the project's
+/// `shaders/` or `assets/` this way, without a build-time path baked into the binary.
 pub fn find_in_ancestors(relative: &Path) -> Option<PathBuf> {
     if relative.exists() {
         return Some(relative.to_path_buf());
     }
-    let cwd = std::env::current_dir().ok()?;
-    cwd.ancestors()
-        .skip(1)
-        .map(|dir| dir.join(relative))
-        .find(|candidate| candidate.exists())
+    let under = |start: Option<PathBuf>| {
+        let start = start?;
+        start
+            .ancestors()
+            .map(|dir| dir.join(relative))
+            .find(|candidate| candidate.exists())
+    };
+    under(std::env::current_dir().ok()).or_else(|| {
+        under(
+            std::env::current_exe()
+                .ok()
+                .and_then(|exe| exe.parent().map(Path::to_path_buf)),
+        )
+    })
 }
 
 #[cfg(test)]

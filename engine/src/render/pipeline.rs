@@ -209,7 +209,9 @@ pub fn validate_wgsl(file: &str, source: &str) -> Result<naga::Module, ShaderErr
 }
 
 /// Where shaders are read from: `ENGINE_SHADER_DIR`, else `shaders/` in the working directory
-/// or its nearest ancestor that has one; `None` (embedded copies only) when none exists.
+/// or its nearest ancestor that has one, else beside the running program's nearest ancestor
+/// that has one (a binary in the project's `target/`); `None` (embedded copies only) when none
+/// exists.
 pub fn default_shader_dir() -> Option<PathBuf> {
     if let Some(dir) = std::env::var_os("ENGINE_SHADER_DIR").map(PathBuf::from)
         && dir.join(SHADERS[0].0).is_file()
