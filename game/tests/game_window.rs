@@ -432,21 +432,35 @@ fn the_game_flies_opens_the_panel_screenshots_resizes_and_closes_in_a_real_windo
         );
     }
 
-    // A click into the world (right of the panel) grabs the cursor again: the panel closes.
+    // A click into the world (right of the panel, which at this size reaches x ≈ 315, and below
+    // the screenshot notice) grabs the cursor again: the panel closes.
     let seen = shots(&dir).len();
     let (w, h) = RESIZED;
     let at = conn
-        .translate_coordinates(window, root, (w * 3 / 4) as i16, (h / 2) as i16)
+        .translate_coordinates(window, root, (w - 25) as i16, (h / 3) as i16)
         .unwrap()
         .reply()
         .expect("the window's position on the screen");
-    for (kind, detail) in [
-        (xproto::MOTION_NOTIFY_EVENT, 0),
-        (xproto::BUTTON_PRESS_EVENT, 1),
-        (xproto::BUTTON_RELEASE_EVENT, 1),
-    ] {
-        xtest_fake_input(&conn, kind, detail, root, at.dst_x, at.dst_y);
-        std::thread::sleep(Duration::from_millis(100));
+    // Move first and let a few frames pass, as a player's hand would: the overlay decides
+    // whether a click is its own from where it last saw the pointer.
+    xtest_fake_input(
+        &conn,
+        xproto::MOTION_NOTIFY_EVENT,
+        0,
+        root,
+        at.dst_x,
+        at.dst_y,
+    );
+    wait_for(
+        "a screenshot after the pointer moved into the world",
+        &mut game,
+        &stderr_path,
+        || (shots(&dir).len() > seen).then_some(()),
+    );
+    let seen = shots(&dir).len();
+    for kind in [xproto::BUTTON_PRESS_EVENT, xproto::BUTTON_RELEASE_EVENT] {
+        xtest_fake_input(&conn, kind, 1, root, at.dst_x, at.dst_y);
+        std::thread::sleep(Duration::from_millis(300));
     }
     let after_click = wait_for(
         "two screenshots after a click into the world",
