@@ -10,7 +10,7 @@ fn check(name: &str, shape: &Shape) {
     for frames in Frames::ALL {
         let worst = harness::compare(shape, frames, 3);
         assert!(
-            worst.is_some_and(|w| w < 1e-3),
+            worst.as_ref().is_ok_and(|&w| w < 1e-3),
             "{name}/{}: engine and bevy_transform disagree ({worst:?})",
             frames.name()
         );
@@ -44,6 +44,16 @@ fn chain_flat_and_narrow_top() {
     check("chain", &harness::chain(10_000));
     check("flat", &harness::flat(100_000));
     check("narrow top", &harness::narrow_top(10, 10_000));
+}
+
+/// The count of written matrices follows the hierarchy: a moved root's subtree, nothing else.
+#[test]
+fn recomputed_counts_moved_subtrees() {
+    assert_eq!(harness::roots_with_children(10, 5, 10).recomputed(), 60);
+    assert_eq!(harness::roots_with_children(10, 5, 2).recomputed(), 12);
+    assert_eq!(harness::roots_with_children(10, 5, 0).recomputed(), 0);
+    assert_eq!(harness::narrow_top(3, 4).recomputed(), 16);
+    assert_eq!(harness::chain(7).recomputed(), 7);
 }
 
 /// The comparison itself can fail: a world with one matrix off is caught.

@@ -19,6 +19,23 @@ pub struct Shape {
     pub moved: Vec<usize>,
 }
 
+impl Shape {
+    /// How many world matrices a frame must write: the moved entities and everything below
+    /// them, each once.
+    pub fn recomputed(&self) -> usize {
+        let mut dirty = vec![false; self.parents.len()];
+        for &i in &self.moved {
+            dirty[i] = true;
+        }
+        for i in 0..self.parents.len() {
+            if let Some(p) = self.parents[i] {
+                dirty[i] |= dirty[p];
+            }
+        }
+        dirty.iter().filter(|&&d| d).count()
+    }
+}
+
 /// `roots` roots, each followed by its `children` children (the order `ChildOf` spawning
 /// per root produces); `moved_roots` of them, spread evenly, move every frame.
 pub fn roots_with_children(roots: usize, children: usize, moved_roots: usize) -> Shape {
@@ -177,6 +194,25 @@ pub trait Propagation {
     fn frame(&mut self, n: u64) -> Duration;
     /// World matrices in spawn order, as column arrays.
     fn worlds(&self) -> Vec<[f32; 16]>;
+    /// How many `GlobalTransform`s the last [`frame`](Propagation::frame) wrote (their change
+    /// tick is from that frame's schedule run): what proves both sides did the same work.
+    fn written_in_last_frame(&mut self) -> usize;
+}
+
+/// The number of `C` components whose change tick is newer than `before`, the world's change
+/// tick read just before a schedule run.
+fn written_since<C: bevy_ecs::component::Component>(
+    world: &mut bevy_ecs::world::World,
+    before: bevy_ecs::change_detection::Tick,
+) -> usize {
+    use bevy_ecs::change_detection::{DetectChanges, Ref, Tick};
+    let now = world.read_change_tick();
+    let last_run = Tick::new(before.get().wrapping_sub(1));
+    let mut query = world.query::<Ref<C>>();
+    query
+        .iter(world)
+        .filter(|c| c.last_changed().is_newer_than(last_run, now))
+        .count()
 }
 
 /// The engine: `engine::transform::propagate_transforms`, alone in its schedule.
@@ -192,6 +228,8 @@ pub mod ours {
         ids: Vec<Entity>,
         moved: Vec<(usize, Entity)>,
         clear_trackers: bool,
+        /// The world's change tick just before the last frame's schedule run.
+        before: bevy_ecs::change_detection::Tick,
     }
 
     fn transform((t, r, s): ([f32; 3], [f32; 4], [f32; 3])) -> Transform {
@@ -223,6 +261,7 @@ pub mod ours {
                 moved: shape.moved.iter().map(|&i| (i, ids[i])).collect(),
                 ids,
                 clear_trackers: frames.clear_trackers,
+                before: bevy_ecs::change_detection::Tick::new(0),
             };
             bench.frame(0); // the first run computes everything
             bench
@@ -234,6 +273,7 @@ pub mod ours {
                     *t = transform(moved_local(i, n));
                 }
             }
+            self.before = self.world.change_tick();
             let start = Instant::now();
             self.schedule.run(&mut self.world);
             let elapsed = start.elapsed();
@@ -252,6 +292,10 @@ pub mod ours {
                         .map_or([f32::NAN; 16], |g| g.to_matrix().to_cols_array())
                 })
                 .collect()
+        }
+
+        fn written_in_last_frame(&mut self) -> usize {
+            written_since::<GlobalTransform>(&mut self.world, self.before)
         }
     }
 }
@@ -275,6 +319,8 @@ pub mod bevy {
         ids: Vec<Entity>,
         moved: Vec<(usize, Entity)>,
         clear_trackers: bool,
+        /// The world's change tick just before the last frame's schedule run.
+        before: bevy_ecs::change_detection::Tick,
     }
 
     /// bevy_transform uses glam 0.33: values cross through arrays.
@@ -316,6 +362,7 @@ pub mod bevy {
                 moved: shape.moved.iter().map(|&i| (i, ids[i])).collect(),
                 ids,
                 clear_trackers: frames.clear_trackers,
+                before: bevy_ecs::change_detection::Tick::new(0),
             };
             bench.frame(0);
             bench
@@ -327,6 +374,7 @@ pub mod bevy {
                     *t = transform(moved_local(i, n));
                 }
             }
+            self.before = self.world.change_tick();
             let start = Instant::now();
             self.schedule.run(&mut self.world);
             let elapsed = start.elapsed();
@@ -345,6 +393,10 @@ pub mod bevy {
                         .map_or([f32::NAN; 16], |g| g.to_matrix().to_cols_array())
                 })
                 .collect()
+        }
+
+        fn written_in_last_frame(&mut self) -> usize {
+            written_since::<GlobalTransform>(&mut self.world, self.before)
         }
     }
 }
@@ -427,17 +479,40 @@ pub fn worst_difference(a: &[[f32; 16]], b: &[[f32; 16]]) -> Option<f32> {
     Some(worst)
 }
 
+/// Checks that both sides did the work of frame `n`: each wrote exactly the shape's
+/// recomputed entities (the moved ones and everything below them).
+pub fn check_written(
+    shape: &Shape,
+    ours: &mut impl Propagation,
+    bevy: &mut impl Propagation,
+    n: u64,
+) -> Result<usize, String> {
+    let expected = shape.recomputed();
+    let (a, b) = (ours.written_in_last_frame(), bevy.written_in_last_frame());
+    if a == expected && b == expected {
+        Ok(expected)
+    } else {
+        Err(format!(
+            "frame {n}: expected {expected} world matrices written on each side, \
+             engine wrote {a}, bevy_transform {b}"
+        ))
+    }
+}
+
 /// Runs `frames` frames of both implementations on `shape` (with `frames` loop) and returns
-/// the largest difference between their world matrices after each frame, or `None` if any
-/// frame disagreed in length or NaN-ness.
-pub fn compare(shape: &Shape, loop_: Frames, frames: u64) -> Option<f32> {
+/// the largest difference between their world matrices after each frame; an error if any
+/// frame disagreed in length or NaN-ness, or if either side wrote other than the shape's
+/// recomputed entities.
+pub fn compare(shape: &Shape, loop_: Frames, frames: u64) -> Result<f32, String> {
     let mut ours = <ours::Bench as Propagation>::new(shape, loop_);
     let mut bevy = <bevy::Bench as Propagation>::new(shape, loop_);
-    let mut worst = worst_difference(&ours.worlds(), &bevy.worlds())?;
+    let differ = |n: u64| format!("frame {n}: lengths or NaNs differ");
+    let mut worst = worst_difference(&ours.worlds(), &bevy.worlds()).ok_or_else(|| differ(0))?;
     for n in 1..=frames {
         ours.frame(n);
         bevy.frame(n);
-        worst = worst.max(worst_difference(&ours.worlds(), &bevy.worlds())?);
+        check_written(shape, &mut ours, &mut bevy, n)?;
+        worst = worst.max(worst_difference(&ours.worlds(), &bevy.worlds()).ok_or_else(|| differ(n))?);
     }
-    Some(worst)
+    Ok(worst)
 }

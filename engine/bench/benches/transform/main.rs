@@ -80,7 +80,7 @@ fn propagation(c: &mut Criterion) {
             // Same hierarchy, same answer after a few moves, before anything is timed.
             let worst = harness::compare(shape, frames, 2);
             assert!(
-                worst.is_some_and(|w| w < 1e-3),
+                worst.as_ref().is_ok_and(|&w| w < 1e-3),
                 "{name}/{}: engine and bevy_transform disagree ({worst:?})",
                 frames.name()
             );
@@ -100,43 +100,74 @@ fn propagation(c: &mut Criterion) {
 
 /// Frames of each implementation in the paired table (alternating, one of each per round).
 const PAIRED_ROUNDS: usize = 101;
+/// Untimed frames of each before the paired rounds, so neither starts cold.
+const PAIRED_WARM_UP: u64 = 5;
 
-/// Median of some durations, in milliseconds.
-fn median_ms(times: &mut [Duration]) -> f64 {
+/// Median and minimum of some durations, in milliseconds.
+fn median_min_ms(times: &mut [Duration]) -> (f64, f64) {
     times.sort();
-    times[times.len() / 2].as_secs_f64() * 1e3
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    (ms(times[times.len() / 2]), ms(times[0]))
 }
 
-/// The paired table: for every shape and frame loop, engine and bevy_transform frames
-/// alternate (one of each per round) so both see the same machine load, and the medians are
-/// compared. On a shared, loaded machine its ratios are steadier than those of the separate
-/// criterion runs above.
+/// The criterion filter given on the command line (`cargo bench ... -- <filter>`), if any.
+fn filter() -> Option<String> {
+    std::env::args()
+        .skip(1)
+        .find(|a| !a.starts_with('-'))
+        .filter(|a| !a.is_empty())
+}
+
+/// The paired table: for every shape (matching the filter) and frame loop, engine and
+/// bevy_transform frames alternate (one of each per round, the order swapped every round) so
+/// both see the same machine load; after warm-up frames, every timed frame is checked to have
+/// written the same number of world matrices on both sides (the moved entities and everything
+/// below them; counted outside the timer). Medians and minimums are compared. The minimum is
+/// the least disturbed by other processes on a shared machine: a long frame is preempted more
+/// often than a short one, which inflates the median ratio of very different times.
 fn paired_table() {
+    let filter = filter();
     println!();
-    println!("paired: {PAIRED_ROUNDS} alternating frames of each; medians in ms");
     println!(
-        "| shape | frame loop | engine | bevy_transform | engine / bevy |\n|---|---|---|---|---|"
+        "paired: {PAIRED_WARM_UP} warm-up frames, then {PAIRED_ROUNDS} alternating frames of each; ms"
+    );
+    println!(
+        "| shape | frame loop | written per frame | engine median | bevy median | engine / bevy (medians) | engine min | bevy min | engine / bevy (minimums) |\n|---|---|---|---|---|---|---|---|---|"
     );
     for (name, shape, _) in &cases() {
+        if filter.as_ref().is_some_and(|f| !name.contains(f.as_str())) {
+            continue;
+        }
         for frames in Frames::ALL {
             let mut ours = <harness::ours::Bench as Propagation>::new(shape, frames);
             let mut bevy = <harness::bevy::Bench as Propagation>::new(shape, frames);
-            let (mut a, mut b) = (Vec::new(), Vec::new());
-            for n in 0..PAIRED_ROUNDS as u64 {
-                // Alternate which goes first, so neither always runs on a warm cache.
-                if n % 2 == 0 {
-                    a.push(ours.frame(n + 1));
-                    b.push(bevy.frame(n + 1));
-                } else {
-                    b.push(bevy.frame(n + 1));
-                    a.push(ours.frame(n + 1));
-                }
+            let mut n = 0;
+            for _ in 0..PAIRED_WARM_UP {
+                n += 1;
+                ours.frame(n);
+                bevy.frame(n);
             }
-            let (a, b) = (median_ms(&mut a), median_ms(&mut b));
+            let (mut a, mut b) = (Vec::new(), Vec::new());
+            let mut written = 0;
+            for round in 0..PAIRED_ROUNDS {
+                n += 1;
+                // Alternate which goes first, so neither always runs on a warm cache.
+                if round % 2 == 0 {
+                    a.push(ours.frame(n));
+                    b.push(bevy.frame(n));
+                } else {
+                    b.push(bevy.frame(n));
+                    a.push(ours.frame(n));
+                }
+                written = harness::check_written(shape, &mut ours, &mut bevy, n)
+                    .unwrap_or_else(|e| panic!("{name}/{}: {e}", frames.name()));
+            }
+            let ((a_med, a_min), (b_med, b_min)) = (median_min_ms(&mut a), median_min_ms(&mut b));
             println!(
-                "| {name} | {} | {a:.3} | {b:.3} | **{:.2}** |",
+                "| {name} | {} | {written} | {a_med:.3} | {b_med:.3} | **{:.2}** | {a_min:.3} | {b_min:.3} | **{:.2}** |",
                 frames.name(),
-                a / b
+                a_med / b_med,
+                a_min / b_min
             );
         }
     }
