@@ -1,7 +1,7 @@
 //! Transform propagation.
 use super::{GlobalTransform, Transform};
 use bevy_ecs::{
-    change_detection::ContiguousMut,
+    change_detection::{ContiguousMut, Tick},
     entity::{Entity, EntityHashSet},
     hierarchy::{ChildOf, Children},
     lifecycle::RemovedComponents,
@@ -11,7 +11,10 @@ use bevy_ecs::{
 use bevy_tasks::{ComputeTaskPool, TaskPool};
 use glam::Affine3A;
 use std::panic::Location;
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::{
+    Mutex, PoisonError,
+    atomic::{AtomicUsize, Ordering},
+};
 
 /// Entities in a hierarchy whose `Transform` changed.
 type ChangedInHierarchy<'w, 's> =
@@ -59,9 +62,10 @@ const LINEAR_MIN_CHILDREN: usize = 1024;
 const PARALLEL_MIN_SUBTREES: usize = 64;
 /// Subtrees a worker takes at a time.
 const SUBTREES_PER_CHUNK: usize = 16;
-/// Rows of a children table a worker sweeps at a time; a table of fewer than twice this many
-/// rows is swept on the calling thread.
-const SWEEP_ROWS_PER_CHUNK: usize = 4096;
+/// Rows of a children table a thread sweeps at a time...
+const SWEEP_ROWS_PER_CHUNK: usize = 2048;
+/// ...when the table has at least this many rows; a smaller one is swept on the calling thread.
+const SWEEP_PARALLEL_MIN_ROWS: usize = 8192;
 
 /// Writes every [`GlobalTransform`] from the [`Transform`]s and the `ChildOf` hierarchy:
 /// `world = parent_world × local`; a root (no `ChildOf`, or a parent without a `Transform`)
@@ -187,14 +191,7 @@ pub fn propagate_transforms(
                 state.set_fresh(top, world);
             }
         }
-        sweep_children(
-            &state.fresh,
-            state.run,
-            &mut queries.p2(),
-            &mut state.written,
-            &mut work,
-            pool,
-        );
+        sweep_children(&state.fresh, state.run, &mut queries.p2(), &mut work, pool);
     } else {
         work.extend(
             tops.iter()
@@ -207,8 +204,8 @@ pub fn propagate_transforms(
     // 4. Depth-first below what is left, without recursion; many subtrees are shared out
     //    over worker threads.
     let nodes = queries.p1();
-    let threads = pool.thread_num();
-    if work.len() >= PARALLEL_MIN_SUBTREES && threads > 1 {
+    let helpers = pool.thread_num().saturating_sub(1);
+    if work.len() >= PARALLEL_MIN_SUBTREES && helpers > 0 {
         let next_chunk = AtomicUsize::new(0);
         let (work, nodes, next_chunk) = (&work, &nodes, &next_chunk);
         let worker = move || {
@@ -228,10 +225,12 @@ pub fn propagate_transforms(
                 }
             }
         };
+        // The calling thread takes part: no more threads than the pool has.
         pool.scope(|scope| {
-            for _ in 0..threads {
+            for _ in 0..helpers {
                 scope.spawn(async move { worker() });
             }
+            worker();
         });
     } else {
         let mut stack = Vec::new();
@@ -245,20 +244,21 @@ pub fn propagate_transforms(
 }
 
 /// Writes every child whose parent is in `fresh` this run, visiting the children table by
-/// table as slices (no per-entity lookup); children with children of their own are queued
-/// in `work`. Large tables are cut into row ranges shared out over the pool's threads.
+/// table as slices (no per-entity lookup), and sets the change tick of each row written in the
+/// same pass; children with children of their own are queued in `work`. A large table is cut
+/// into row ranges that the calling thread and `pool.thread_num() - 1` pool threads take in
+/// turn (so the sweep never has more threads than the pool, whichever thread calls it).
 fn sweep_children(
     fresh: &[FreshWorld],
     run: u32,
     children: &mut ChildQuery,
-    written: &mut Vec<bool>,
     work: &mut Vec<Work>,
     pool: &TaskPool,
 ) {
-    let threads = pool.thread_num();
+    let helpers = pool.thread_num().saturating_sub(1);
     if let Ok(tables) = children.contiguous_iter_mut() {
         for (entities, transforms, globals, child_ofs, has_children) in tables {
-            // Change ticks are set below for the rows written, not for the whole table.
+            // Change ticks are set for the rows written, not for the whole table.
             // (`GlobalTransform` keeps no summary tick, so there is none to update.)
             let (globals, mut ticks) = ContiguousMut::bypass_change_detection_split(globals);
             let this_run = ticks.this_run();
@@ -267,42 +267,49 @@ fn sweep_children(
                 .min(transforms.len())
                 .min(globals.len())
                 .min(child_ofs.len());
-            written.clear();
-            written.resize(rows, false);
+            let changed = ticks.changed_mut();
+            let rows_len = rows.min(changed.len());
             let rows = Rows {
-                entities: &entities[..rows],
-                transforms: &transforms[..rows],
-                globals: &mut globals[..rows],
-                child_ofs: &child_ofs[..rows],
-                written: &mut written[..],
+                entities: &entities[..rows_len],
+                transforms: &transforms[..rows_len],
+                globals: &mut globals[..rows_len],
+                child_ofs: &child_ofs[..rows_len],
+                ticks: &mut changed[..rows_len],
+                this_run,
                 has_children,
             };
-            if rows.entities.len() >= 2 * SWEEP_ROWS_PER_CHUNK && threads > 1 {
+            if rows_len >= SWEEP_PARALLEL_MIN_ROWS && helpers > 0 {
+                let chunks = Mutex::new(rows.chunks(SWEEP_ROWS_PER_CHUNK));
+                let take = |below: &mut Vec<Work>| {
+                    loop {
+                        let next = chunks.lock().unwrap_or_else(PoisonError::into_inner).next();
+                        let Some(chunk) = next else { break };
+                        chunk.sweep(fresh, run, below);
+                    }
+                };
                 let below = pool.scope(|scope| {
-                    for chunk in rows.chunks(SWEEP_ROWS_PER_CHUNK) {
-                        scope.spawn(async move {
+                    for _ in 0..helpers {
+                        scope.spawn(async {
                             let mut below = Vec::new();
-                            chunk.sweep(fresh, run, &mut below);
+                            take(&mut below);
                             below
                         });
                     }
+                    take(work);
                 });
                 work.extend(below.into_iter().flatten());
             } else {
                 rows.sweep(fresh, run, work);
             }
-            for (tick, &w) in ticks.changed_mut().iter_mut().zip(written.iter()) {
-                if w {
-                    *tick = this_run;
-                }
-            }
-            ticks.changed_by_mut().map(|callers| {
-                for (caller, &w) in callers.iter_mut().zip(written.iter()) {
-                    if w {
+            // Only with bevy_ecs's `track_location`: the rows written are those of a fresh
+            // parent, as in the sweep.
+            if let Some(callers) = ticks.changed_by_mut().into_option() {
+                for (caller, child_of) in callers.iter_mut().zip(child_ofs) {
+                    if fresh_world(fresh, run, child_of.parent()).is_some() {
                         *caller = Location::caller();
                     }
                 }
-            });
+            }
         }
         return;
     }
@@ -327,55 +334,68 @@ struct Rows<'a> {
     transforms: &'a [Transform],
     globals: &'a mut [GlobalTransform],
     child_ofs: &'a [ChildOf],
-    /// Set for each row written.
-    written: &'a mut [bool],
+    /// The `GlobalTransform` change ticks: set to `this_run` for each row written.
+    ticks: &'a mut [Tick],
+    this_run: Tick,
     has_children: bool,
 }
 
 impl<'a> Rows<'a> {
     /// Consecutive row ranges of at most `size` rows.
     fn chunks(self, size: usize) -> impl Iterator<Item = Rows<'a>> {
-        let has_children = self.has_children;
+        let (has_children, this_run) = (self.has_children, self.this_run);
         self.entities
             .chunks(size)
             .zip(self.transforms.chunks(size))
             .zip(self.globals.chunks_mut(size))
             .zip(self.child_ofs.chunks(size))
-            .zip(self.written.chunks_mut(size))
+            .zip(self.ticks.chunks_mut(size))
             .map(
-                move |((((entities, transforms), globals), child_ofs), written)| Rows {
+                move |((((entities, transforms), globals), child_ofs), ticks)| Rows {
                     entities,
                     transforms,
                     globals,
                     child_ofs,
-                    written,
+                    ticks,
+                    this_run,
                     has_children,
                 },
             )
     }
 
-    /// Writes the rows whose parent is fresh; those with children go to `below`.
+    /// Writes the rows whose parent is fresh (value and change tick); those with children go
+    /// to `below`.
     fn sweep(self, fresh: &[FreshWorld], run: u32, below: &mut Vec<Work>) {
         // Children of one parent are usually stored side by side: remember the last parent.
         let mut last = None;
+        let this_run = self.this_run;
         let rows = self
-            .entities
+            .transforms
             .iter()
-            .zip(self.transforms)
             .zip(self.globals.iter_mut())
             .zip(self.child_ofs)
-            .zip(self.written.iter_mut());
-        for ((((&entity, transform), global), child_of), written) in rows {
+            .zip(self.ticks.iter_mut());
+        if !self.has_children {
+            // Leaves (the bulk of a wide hierarchy): the entity column is not even read.
+            for (((transform, global), child_of), tick) in rows {
+                if let Some(parent_world) =
+                    cached_fresh_world(fresh, run, &mut last, child_of.parent())
+                {
+                    *global = GlobalTransform::from_affine(parent_world * transform.to_affine());
+                    *tick = this_run;
+                }
+            }
+            return;
+        }
+        for ((((transform, global), child_of), tick), &entity) in rows.zip(self.entities) {
             let Some(parent_world) = cached_fresh_world(fresh, run, &mut last, child_of.parent())
             else {
                 continue;
             };
             let world = parent_world * transform.to_affine();
             *global = GlobalTransform::from_affine(world);
-            *written = true;
-            if self.has_children {
-                below.push(Work::Below(entity, world));
-            }
+            *tick = this_run;
+            below.push(Work::Below(entity, world));
         }
     }
 }
@@ -524,8 +544,6 @@ pub struct PropagationState {
     /// World matrices written this run by the tops, indexed by entity index.
     fresh: Vec<FreshWorld>,
     work: Vec<Work>,
-    /// Which rows of the children table being swept were written.
-    written: Vec<bool>,
     path: Vec<Entity>,
     reported_cycles: EntityHashSet,
 }

@@ -512,7 +512,8 @@ pub fn compare(shape: &Shape, loop_: Frames, frames: u64) -> Result<f32, String>
         ours.frame(n);
         bevy.frame(n);
         check_written(shape, &mut ours, &mut bevy, n)?;
-        worst = worst.max(worst_difference(&ours.worlds(), &bevy.worlds()).ok_or_else(|| differ(n))?);
+        worst =
+            worst.max(worst_difference(&ours.worlds(), &bevy.worlds()).ok_or_else(|| differ(n))?);
     }
     Ok(worst)
 }
