@@ -118,7 +118,8 @@ fn filter() -> Option<String> {
         .filter(|a| !a.is_empty())
 }
 
-/// The paired table: for every shape (matching the filter) and frame loop, engine and
+/// The paired table: for every shape and frame loop (those whose
+/// `propagate/<shape>/<frame loop>` contains the filter), engine and
 /// bevy_transform frames alternate (one of each per round, the order swapped every round) so
 /// both see the same machine load; after warm-up frames, every timed frame is checked to have
 /// written the same number of world matrices on both sides (the moved entities and everything
@@ -135,10 +136,12 @@ fn paired_table() {
         "| shape | frame loop | written per frame | engine median | bevy median | engine / bevy (medians) | engine min | bevy min | engine / bevy (minimums) |\n|---|---|---|---|---|---|---|---|---|"
     );
     for (name, shape, _) in &cases() {
-        if filter.as_ref().is_some_and(|f| !name.contains(f.as_str())) {
-            continue;
-        }
         for frames in Frames::ALL {
+            // The same names as criterion's, less the implementation.
+            let id = format!("propagate/{name}/{}", frames.name());
+            if filter.as_ref().is_some_and(|f| !id.contains(f.as_str())) {
+                continue;
+            }
             let mut ours = <harness::ours::Bench as Propagation>::new(shape, frames);
             let mut bevy = <harness::bevy::Bench as Propagation>::new(shape, frames);
             let mut n = 0;
