@@ -2,6 +2,7 @@
 pub mod app;
 pub mod assets;
 pub mod camera;
+pub mod collision;
 pub mod flight;
 pub mod input;
 pub mod render;
@@ -14,6 +15,7 @@ pub mod window;
 pub mod prelude {
     pub use crate::app::{App, Plugin, PostUpdate, PreUpdate, Render, Startup, Time, Update};
     pub use crate::camera::{Camera, CameraPlugin, CameraView};
+    pub use crate::collision::{Collider, Collision, CollisionLayers, CollisionPlugin};
     pub use crate::input::{ButtonInput, InputPlugin, KeyCode, MouseButton};
     pub use crate::transform::{GlobalTransform, Transform, TransformPlugin};
 }

@@ -1,0 +1,582 @@
+//! The ECS-free core: bodies in, contacts out, through a sort-and-sweep broad phase.
+use super::{CollisionLayers, narrow_phase::swept_spheres};
+use glam::Vec3;
+use std::cmp::Ordering;
+
+/// One collider for one step: a sphere whose centre moves in a straight line from `start` to
+/// `end` over the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Body {
+    /// Orders the output: contacts are sorted by the ids of their bodies (the ECS uses
+    /// `Entity::to_bits`). Ids need not be unique; equal ids fall back to the slice index.
+    pub id: u64,
+    /// World-space centre at the start of the step.
+    pub start: Vec3,
+    /// World-space centre at the end of the step (equal to `start` for a body at rest).
+    pub end: Vec3,
+    /// World-space radius.
+    pub radius: f32,
+    /// Which pairs are tested.
+    pub layers: CollisionLayers,
+}
+
+impl Body {
+    /// A body at rest.
+    pub fn at_rest(id: u64, position: Vec3, radius: f32, layers: CollisionLayers) -> Self {
+        Self::swept(id, position, position, radius, layers)
+    }
+
+    /// A body moving from `start` to `end` over the step.
+    pub fn swept(id: u64, start: Vec3, end: Vec3, radius: f32, layers: CollisionLayers) -> Self {
+        Self {
+            id,
+            start,
+            end,
+            radius,
+            layers,
+        }
+    }
+
+    /// Whether the body takes part: finite positions and a finite, non-negative radius.
+    fn is_valid(&self) -> bool {
+        self.start.is_finite()
+            && self.end.is_finite()
+            && self.radius.is_finite()
+            && self.radius >= 0.0
+    }
+}
+
+/// Two bodies touched during the step.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Contact {
+    /// Index in the input slice of the body with the lower `(id, index)`.
+    pub a: usize,
+    /// Index of the other body.
+    pub b: usize,
+    /// World-space point between the two surfaces at first contact.
+    pub point: Vec3,
+    /// Unit vector from `a`'s centre towards `b`'s at first contact.
+    pub normal: Vec3,
+    /// First contact as a fraction of the step, `0.0..=1.0`.
+    pub time_of_impact: f32,
+}
+
+/// More distinct [`CollisionLayers`] values than this and the sweep stops grouping bodies by
+/// layers (it then runs once over everyone and checks the masks pair by pair).
+const MAX_LAYER_GROUPS: usize = 16;
+
+/// A body's swept bounds, in the order the sweep reads them: the interval on the sweep axis
+/// first, the other two axes after.
+#[derive(Debug, Clone, Copy)]
+struct Entry {
+    lo: f32,
+    hi: f32,
+    other_lo: [f32; 2],
+    other_hi: [f32; 2],
+    layers: CollisionLayers,
+    group: u32,
+    index: u32,
+}
+
+impl Entry {
+    #[inline]
+    fn overlaps_other_axes(&self, o: &Entry) -> bool {
+        self.other_lo[0] <= o.other_hi[0]
+            && o.other_lo[0] <= self.other_hi[0]
+            && self.other_lo[1] <= o.other_hi[1]
+            && o.other_lo[1] <= self.other_hi[1]
+    }
+}
+
+/// The broad and narrow phase with buffers kept between steps, so a step allocates nothing
+/// once the buffers have grown.
+///
+/// [`find_pairs`] is the one-shot form.
+#[derive(Debug, Default)]
+pub struct PairFinder {
+    entries: Vec<Entry>,
+    groups: Vec<CollisionLayers>,
+    ranges: Vec<(usize, usize)>,
+}
+
+impl PairFinder {
+    /// Empty buffers.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Replaces `contacts` with every touching pair of `bodies` whose layers accept each
+    /// other, sorted by `(id, index)` of `a`, then of `b`. Bodies with a non-finite position or
+    /// a negative or non-finite radius are skipped.
+    ///
+    /// The result is exactly [`find_pairs_brute_force`]'s, in the same order.
+    pub fn find_pairs_into(&mut self, bodies: &[Body], contacts: &mut Vec<Contact>) {
+        contacts.clear();
+        self.fill_entries(bodies);
+        let entries = &self.entries;
+        for (g, &(g_start, g_end)) in self.ranges.iter().enumerate() {
+            for (h, &(h_start, h_end)) in self.ranges.iter().enumerate().skip(g) {
+                if !self.groups.is_empty() && !self.groups[g].interacts_with(self.groups[h]) {
+                    continue;
+                }
+                let first = &entries[g_start..g_end];
+                if g == h {
+                    sweep_one(first, bodies, contacts);
+                } else {
+                    sweep_two(first, &entries[h_start..h_end], bodies, contacts);
+                }
+            }
+        }
+        sort_contacts(bodies, contacts);
+    }
+
+    /// Computes every valid body's bounds, picks the sweep axis and sorts by (layer group,
+    /// start on the axis, index).
+    fn fill_entries(&mut self, bodies: &[Body]) {
+        self.entries.clear();
+        self.groups.clear();
+        self.ranges.clear();
+        // The axis along which the bodies' centres spread most: fewest overlaps on it.
+        let mut sum = [0f64; 3];
+        let mut sum_sq = [0f64; 3];
+        let mut count = 0usize;
+        for body in bodies.iter().filter(|b| b.is_valid()) {
+            let c = (body.start + body.end) * 0.5;
+            for (axis, value) in c.to_array().into_iter().enumerate() {
+                sum[axis] += f64::from(value);
+                sum_sq[axis] += f64::from(value) * f64::from(value);
+            }
+            count += 1;
+        }
+        if count == 0 {
+            return;
+        }
+        let n = count as f64;
+        let variance = |axis: usize| sum_sq[axis] / n - (sum[axis] / n).powi(2);
+        let axis = (0..3)
+            .max_by(|&i, &j| variance(i).total_cmp(&variance(j)).then(j.cmp(&i)))
+            .unwrap_or(0);
+        let (o1, o2) = ((axis + 1) % 3, (axis + 2) % 3);
+
+        for body in bodies.iter().filter(|b| b.is_valid()) {
+            self.groups.push(body.layers);
+        }
+        self.groups.sort_unstable();
+        self.groups.dedup();
+        if self.groups.len() > MAX_LAYER_GROUPS {
+            self.groups.clear();
+        }
+
+        for (index, body) in bodies.iter().enumerate() {
+            if !body.is_valid() {
+                continue;
+            }
+            let lo = body.start.min(body.end);
+            let hi = body.start.max(body.end);
+            // A margin far above f32 rounding, so that no pair the narrow phase accepts can
+            // be dropped here by a rounding difference.
+            let margin = body.radius * (1.0 + 1e-5) + hi.abs().max(lo.abs()).max_element() * 1e-6;
+            let lo = (lo - Vec3::splat(margin)).to_array();
+            let hi = (hi + Vec3::splat(margin)).to_array();
+            let group = if self.groups.is_empty() {
+                0
+            } else {
+                self.groups.binary_search(&body.layers).unwrap_or(0) as u32
+            };
+            self.entries.push(Entry {
+                lo: lo[axis],
+                hi: hi[axis],
+                other_lo: [lo[o1], lo[o2]],
+                other_hi: [hi[o1], hi[o2]],
+                layers: body.layers,
+                group,
+                index: index as u32,
+            });
+        }
+        self.entries.sort_unstable_by(|p, q| {
+            p.group
+                .cmp(&q.group)
+                .then(p.lo.total_cmp(&q.lo))
+                .then(p.index.cmp(&q.index))
+        });
+        let mut start = 0;
+        while start < self.entries.len() {
+            let group = self.entries[start].group;
+            let end = start
+                + self.entries[start..]
+                    .iter()
+                    .take_while(|e| e.group == group)
+                    .count();
+            self.ranges.push((start, end));
+            start = end;
+        }
+    }
+}
+
+/// Every touching pair of `bodies` (see [`PairFinder::find_pairs_into`]), with fresh buffers.
+pub fn find_pairs(bodies: &[Body]) -> Vec<Contact> {
+    let mut contacts = Vec::new();
+    PairFinder::new().find_pairs_into(bodies, &mut contacts);
+    contacts
+}
+
+/// The reference: the narrow phase on every pair whose layers accept each other, O(n²).
+/// Same contacts, same order as [`find_pairs`]; for tests and benchmarks.
+pub fn find_pairs_brute_force(bodies: &[Body]) -> Vec<Contact> {
+    let mut contacts = Vec::new();
+    for i in 0..bodies.len() {
+        if !bodies[i].is_valid() {
+            continue;
+        }
+        for j in i + 1..bodies.len() {
+            if bodies[j].is_valid() && bodies[i].layers.interacts_with(bodies[j].layers) {
+                test_pair(bodies, i, j, &mut contacts);
+            }
+        }
+    }
+    sort_contacts(bodies, &mut contacts);
+    contacts
+}
+
+/// All pairs within one sorted group.
+fn sweep_one(entries: &[Entry], bodies: &[Body], contacts: &mut Vec<Contact>) {
+    for (i, e) in entries.iter().enumerate() {
+        for o in &entries[i + 1..] {
+            if o.lo > e.hi {
+                break;
+            }
+            candidate(e, o, bodies, contacts);
+        }
+    }
+}
+
+/// All pairs with one body in each of two sorted groups: a merge of the two sorted lists, each
+/// body scanning the other list's bodies that start within its interval.
+fn sweep_two(first: &[Entry], second: &[Entry], bodies: &[Body], contacts: &mut Vec<Contact>) {
+    let (mut i, mut j) = (0, 0);
+    while i < first.len() && j < second.len() {
+        if first[i].lo <= second[j].lo {
+            let e = &first[i];
+            for o in second[j..].iter().take_while(|o| o.lo <= e.hi) {
+                candidate(e, o, bodies, contacts);
+            }
+            i += 1;
+        } else {
+            let e = &second[j];
+            for o in first[i..].iter().take_while(|o| o.lo <= e.hi) {
+                candidate(e, o, bodies, contacts);
+            }
+            j += 1;
+        }
+    }
+}
+
+#[inline]
+fn candidate(e: &Entry, o: &Entry, bodies: &[Body], contacts: &mut Vec<Contact>) {
+    if e.overlaps_other_axes(o) && e.layers.interacts_with(o.layers) {
+        test_pair(bodies, e.index as usize, o.index as usize, contacts);
+    }
+}
+
+/// `(id, index)` order of two bodies.
+fn order(bodies: &[Body], i: usize, j: usize) -> Ordering {
+    bodies[i].id.cmp(&bodies[j].id).then(i.cmp(&j))
+}
+
+/// The narrow phase, always with the lower body first so every caller gets identical floats.
+#[inline]
+fn test_pair(bodies: &[Body], i: usize, j: usize, contacts: &mut Vec<Contact>) {
+    let (a, b) = if order(bodies, i, j).is_le() {
+        (i, j)
+    } else {
+        (j, i)
+    };
+    let (p, q) = (&bodies[a], &bodies[b]);
+    if let Some(hit) = swept_spheres(p.start, p.end, p.radius, q.start, q.end, q.radius) {
+        contacts.push(Contact {
+            a,
+            b,
+            point: hit.point,
+            normal: hit.normal,
+            time_of_impact: hit.time_of_impact,
+        });
+    }
+}
+
+fn sort_contacts(bodies: &[Body], contacts: &mut [Contact]) {
+    // Each pair appears once, so the order is total and the unstable sort deterministic.
+    contacts.sort_unstable_by(|x, y| order(bodies, x.a, y.a).then(order(bodies, x.b, y.b)));
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// SplitMix64: a fixed-seed generator, so every run tests the same sets.
+    struct Rng(u64);
+
+    impl Rng {
+        fn next_u64(&mut self) -> u64 {
+            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
+            let mut z = self.0;
+            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+            z ^ (z >> 31)
+        }
+
+        /// Uniform in `0..1`.
+        fn unit(&mut self) -> f32 {
+            (self.next_u64() >> 40) as f32 / (1u64 << 24) as f32
+        }
+
+        fn range(&mut self, lo: f32, hi: f32) -> f32 {
+            lo + (hi - lo) * self.unit()
+        }
+
+        fn vec3(&mut self, half_extent: f32) -> Vec3 {
+            Vec3::new(
+                self.range(-half_extent, half_extent),
+                self.range(-half_extent, half_extent),
+                self.range(-half_extent, half_extent),
+            )
+        }
+    }
+
+    /// `n` bodies in a cube of `half_extent`, radii log-uniform over 0.05..5 (two orders of
+    /// magnitude), a third of them moving up to `max_motion` in the step, on `layer_kinds`
+    /// distinct layer combinations.
+    fn random_bodies(
+        rng: &mut Rng,
+        n: usize,
+        half_extent: f32,
+        max_motion: f32,
+        layer_kinds: u32,
+    ) -> Vec<Body> {
+        (0..n)
+            .map(|i| {
+                let start = rng.vec3(half_extent);
+                let end = if rng.unit() < 0.33 {
+                    start + rng.vec3(max_motion)
+                } else {
+                    start
+                };
+                let radius = 0.05 * 100f32.powf(rng.unit());
+                let kind = (rng.next_u64() % u64::from(layer_kinds)) as u32;
+                // Kind k is on layer k and accepts the layers of a pattern that varies by kind.
+                let layers = CollisionLayers::new(1 << kind, !(1 << ((kind + 1) % 32)));
+                // Ids in a different order from the indices, as entity bits are.
+                let id = (i as u64).wrapping_mul(0x9E37_79B9) % 1_000_003;
+                Body::swept(id, start, end, radius, layers)
+            })
+            .collect()
+    }
+
+    fn pair_ids(bodies: &[Body], contacts: &[Contact]) -> Vec<(u64, u64)> {
+        contacts
+            .iter()
+            .map(|c| (bodies[c.a].id, bodies[c.b].id))
+            .collect()
+    }
+
+    #[test]
+    fn broad_phase_finds_exactly_the_all_pairs_contacts() {
+        let mut rng = Rng(0x5EED_0001);
+        let mut finder = PairFinder::new();
+        let mut contacts = Vec::new();
+        let mut total = 0;
+        // (bodies, half extent, motion, layer kinds): empty and tiny sets, sparse and dense
+        // sets, fast movers, and more layer kinds than the sweep groups by.
+        let cases = [
+            (0, 10.0, 0.0, 1),
+            (1, 10.0, 0.0, 1),
+            (2, 1.0, 0.5, 1),
+            (10, 3.0, 1.0, 2),
+            (100, 5.0, 2.0, 3),
+            (100, 200.0, 50.0, 3),
+            (500, 20.0, 5.0, 4),
+            (1000, 300.0, 40.0, 2),
+            (1000, 15.0, 0.0, 1),
+            (800, 30.0, 10.0, 24),
+        ];
+        for (n, extent, motion, kinds) in cases {
+            for _ in 0..3 {
+                let bodies = random_bodies(&mut rng, n, extent, motion, kinds);
+                let expected = find_pairs_brute_force(&bodies);
+                finder.find_pairs_into(&bodies, &mut contacts);
+                assert_eq!(
+                    contacts, expected,
+                    "{n} bodies in ±{extent}, motion {motion}, {kinds} layer kinds: the broad \
+                     phase must find exactly the all-pairs contacts, in the same order"
+                );
+                total += expected.len();
+            }
+        }
+        assert!(
+            total > 1000,
+            "the sets must collide often: {total} contacts"
+        );
+    }
+
+    #[test]
+    fn invalid_bodies_never_collide_and_do_not_panic() {
+        let l = CollisionLayers::ALL;
+        let bodies = [
+            Body::at_rest(0, Vec3::ZERO, 1.0, l),
+            Body::at_rest(1, Vec3::new(f32::NAN, 0.0, 0.0), 1.0, l),
+            Body::at_rest(2, Vec3::ZERO, f32::INFINITY, l),
+            Body::at_rest(3, Vec3::ZERO, -1.0, l),
+            Body::swept(4, Vec3::ZERO, Vec3::splat(f32::INFINITY), 1.0, l),
+            Body::at_rest(5, Vec3::new(0.5, 0.0, 0.0), 0.0, l),
+        ];
+        let contacts = find_pairs(&bodies);
+        assert_eq!(pair_ids(&bodies, &contacts), [(0, 5)]);
+        assert_eq!(contacts, find_pairs_brute_force(&bodies));
+    }
+
+    #[test]
+    fn same_input_gives_identical_output_in_id_order() {
+        let mut rng = Rng(0xD1CE);
+        let bodies = random_bodies(&mut rng, 600, 25.0, 8.0, 3);
+        let first = find_pairs(&bodies);
+        let second = find_pairs(&bodies);
+        assert_eq!(first, second, "same input, same contacts in the same order");
+        let ids = pair_ids(&bodies, &first);
+        assert!(
+            ids.len() > 50,
+            "the set must collide: {} contacts",
+            ids.len()
+        );
+        assert!(
+            ids.windows(2).all(|w| w[0] < w[1]),
+            "contacts are sorted by (a id, b id) without duplicates"
+        );
+        assert!(ids.iter().all(|(a, b)| a < b), "a has the lower id");
+
+        // The same bodies in reverse order: the same pairs, in the same order, same floats.
+        let reversed: Vec<Body> = bodies.iter().rev().copied().collect();
+        let again = find_pairs(&reversed);
+        assert_eq!(pair_ids(&reversed, &again), ids);
+        for (x, y) in first.iter().zip(&again) {
+            assert_eq!(
+                (x.point, x.normal, x.time_of_impact),
+                (y.point, y.normal, y.time_of_impact)
+            );
+        }
+    }
+
+    const PROJECTILE: CollisionLayers = CollisionLayers::new(1 << 2, 1 << 1);
+    const ENEMY: CollisionLayers = CollisionLayers::new(1 << 1, u32::MAX);
+    const PLAYER: CollisionLayers = CollisionLayers::new(1 << 0, u32::MAX);
+
+    #[test]
+    fn projectile_hits_the_enemy_and_not_its_shooter() {
+        // The projectile starts inside its shooter and flies through an enemy; the shooter
+        // accepts every layer, but the projectile does not accept the shooter's.
+        let bodies = [
+            Body::at_rest(10, Vec3::ZERO, 1.0, PLAYER),
+            Body::swept(11, Vec3::ZERO, Vec3::new(0.0, 0.0, 16.0), 0.05, PROJECTILE),
+            Body::at_rest(12, Vec3::new(0.0, 0.0, 8.0), 0.5, ENEMY),
+            // A second projectile flying beside the first one: projectiles don't hit each other.
+            Body::swept(
+                13,
+                Vec3::X * 0.05,
+                Vec3::new(0.05, 0.0, 16.0),
+                0.05,
+                PROJECTILE,
+            ),
+        ];
+        let contacts = find_pairs(&bodies);
+        assert_eq!(pair_ids(&bodies, &contacts), [(11, 12), (12, 13)]);
+        assert_eq!(find_pairs_brute_force(&bodies), contacts);
+        // Without the layers, the projectile would hit its shooter too.
+        let unfiltered: Vec<Body> = bodies
+            .iter()
+            .map(|b| Body {
+                layers: CollisionLayers::ALL,
+                ..*b
+            })
+            .collect();
+        assert!(pair_ids(&unfiltered, &find_pairs(&unfiltered)).contains(&(10, 11)));
+    }
+
+    /// Steps a 0.05-radius projectile at 1,000 units/s past a 0.5-radius target at rest at the
+    /// origin in 1/60 s steps, on the line `offset + s·direction`, the first step starting at
+    /// `phase` of a step's travel before 30 units out; returns how many steps reported a hit.
+    fn steps_hitting(direction: Vec3, offset: Vec3, phase: f32) -> usize {
+        let step = 1000.0 / 60.0;
+        let mut start = offset - direction * (30.0 + phase * step);
+        let mut hits = 0;
+        while (start - offset).dot(direction) < 30.0 {
+            let end = start + direction * step;
+            let bodies = [
+                Body::at_rest(0, Vec3::ZERO, 0.5, ENEMY),
+                Body::swept(1, start, end, 0.05, PROJECTILE),
+            ];
+            hits += find_pairs(&bodies).len();
+            start = end;
+        }
+        hits
+    }
+
+    /// Directions spread over the sphere, and a unit vector perpendicular to each.
+    fn directions(n: usize) -> Vec<(Vec3, Vec3)> {
+        (0..n)
+            .map(|i| {
+                // Fibonacci sphere.
+                let y = 1.0 - 2.0 * (i as f32 + 0.5) / n as f32;
+                let ring = (1.0 - y * y).sqrt();
+                let angle = i as f32 * 2.399_963;
+                let d = Vec3::new(ring * angle.cos(), y, ring * angle.sin());
+                (d, d.any_orthonormal_vector())
+            })
+            .collect()
+    }
+
+    #[test]
+    fn fast_projectile_never_tunnels_through_a_target() {
+        let mut cases = 0;
+        for (direction, perpendicular) in directions(40) {
+            for k in 0..12 {
+                let around = Quat::from_axis_angle(direction, k as f32 * 0.5236);
+                let side = around * perpendicular;
+                // Centre-on up to just inside the combined radius of 0.55.
+                for offset in [0.0, 0.1, 0.25, 0.4, 0.5, 0.53, 0.545] {
+                    for phase in [0.0, 0.13, 0.37, 0.5, 0.71, 0.999] {
+                        let hits = steps_hitting(direction, side * offset, phase);
+                        assert!(
+                            hits >= 1,
+                            "direction {direction}, offset {offset}, phase {phase}: the \
+                             projectile passed through the target"
+                        );
+                        assert!(
+                            hits <= 2,
+                            "one pass is reported once (twice at a step edge)"
+                        );
+                        cases += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(cases, 40 * 12 * 7 * 6);
+    }
+
+    #[test]
+    fn fast_projectile_passing_beside_a_target_does_not_hit() {
+        for (direction, perpendicular) in directions(40) {
+            for k in 0..12 {
+                let side = Quat::from_axis_angle(direction, k as f32 * 0.5236) * perpendicular;
+                for offset in [0.556, 0.6, 1.0, 3.0] {
+                    for phase in [0.0, 0.37, 0.71] {
+                        assert_eq!(
+                            steps_hitting(direction, side * offset, phase),
+                            0,
+                            "direction {direction}, offset {offset}: passes beside, no hit"
+                        );
+                    }
+                }
+            }
+        }
+    }
+
+    use glam::Quat;
+}
