@@ -9,7 +9,7 @@
 //! | once, before the first frame | [`Startup`] | scene set-up, spawning |
 //! | 1 | [`PreUpdate`] | [`FrameSystems::Time`] (the [`Time`] resource advances), [`FrameSystems::Messages`] (message buffers swap), [`FrameSystems::Input`] (input messages become [`ButtonInput`](crate::input::ButtonInput) state) |
 //! | 2 | [`Update`] | game logic: flight, gameplay, anything that moves a [`Transform`](crate::transform::Transform) or changes a [`Material`](crate::render::Material) |
-//! | 3 | [`PostUpdate`] | [`TransformSystems::Propagate`](crate::transform::TransformSystems) (world matrices), then [`CameraSystems::UpdateViews`](crate::camera::CameraSystems) (view and projection matrices) |
+//! | 3 | [`PostUpdate`] | [`TransformSystems::Propagate`](crate::transform::TransformSystems) (world matrices), then [`CameraSystems::UpdateViews`](crate::camera::CameraSystems) (view and projection matrices) and, with the [`CollisionPlugin`](crate::collision::CollisionPlugin), [`CollisionSystems::Detect`](crate::collision::CollisionSystems) (each collider swept from its last position; `Collision` messages, read in the next frame's `Update`) |
 //! | 4 | [`Render`] | [`RenderSystems::Extract`](crate::render::RenderSystems): frustum culling and batching of what PostUpdate settled into [`RenderBatches`](crate::render::RenderBatches) — CPU only, no GPU call |
 //! | end | — | removed-component trackers cleared, the world's change tick advanced |
 //!

@@ -58,7 +58,8 @@ pub fn swept_spheres(
         }
         // The smaller root, in the form that does not cancel: c / (-hb + √disc).
         let t = c / (-hb + disc.sqrt());
-        if !(t <= 1.0) {
+        // NaN only from overflowing coordinates: no contact then either.
+        if t.is_nan() || t > 1.0 {
             return None;
         }
         t
