@@ -65,26 +65,26 @@ pub struct Contact {
 /// layers (it then runs once over everyone and checks the masks pair by pair).
 const MAX_LAYER_GROUPS: usize = 16;
 
-/// A body's swept bounds, in the order the sweep reads them: the interval on the sweep axis
-/// first, the other two axes after.
-#[derive(Debug, Clone, Copy)]
-struct Entry {
-    lo: f32,
-    hi: f32,
-    other_lo: [f32; 2],
-    other_hi: [f32; 2],
-    layers: CollisionLayers,
-    group: u32,
-    index: u32,
+/// The sorted bodies, structure-of-arrays: the sweep reads `lo` in order and the rest only for
+/// candidates.
+#[derive(Debug, Default)]
+struct Sorted {
+    /// Start of each body's bounds on the sweep axis, ascending within each group.
+    lo: Vec<f32>,
+    /// End of the bounds on the sweep axis.
+    hi: Vec<f32>,
+    /// `[min a, min b, max a, max b]` on the two other axes.
+    rest: Vec<[f32; 4]>,
+    /// Index of the body in the input slice.
+    index: Vec<u32>,
 }
 
-impl Entry {
-    #[inline]
-    fn overlaps_other_axes(&self, o: &Entry) -> bool {
-        self.other_lo[0] <= o.other_hi[0]
-            && o.other_lo[0] <= self.other_hi[0]
-            && self.other_lo[1] <= o.other_hi[1]
-            && o.other_lo[1] <= self.other_hi[1]
+impl Sorted {
+    fn clear(&mut self) {
+        self.lo.clear();
+        self.hi.clear();
+        self.rest.clear();
+        self.index.clear();
     }
 }
 
@@ -94,9 +94,34 @@ impl Entry {
 /// [`find_pairs`] is the one-shot form.
 #[derive(Debug, Default)]
 pub struct PairFinder {
-    entries: Vec<Entry>,
+    /// Distinct layer values, ascending; empty when there are too many to group by.
     groups: Vec<CollisionLayers>,
+    /// Per group: `(sortable bits of lo) << 32 | index`, sorted.
+    keys: Vec<Vec<u64>>,
+    /// Per group: its range in `sorted`.
     ranges: Vec<(usize, usize)>,
+    sorted: Sorted,
+}
+
+/// A body's swept bounds, padded by a margin far above f32 rounding, so that no pair the
+/// narrow phase accepts can be dropped by the broad phase over a rounding difference.
+#[inline]
+fn bounds(body: &Body) -> (Vec3, Vec3) {
+    let lo = body.start.min(body.end);
+    let hi = body.start.max(body.end);
+    let margin = body.radius * (1.0 + 1e-5) + hi.abs().max(lo.abs()).max_element() * 1e-6;
+    (lo - Vec3::splat(margin), hi + Vec3::splat(margin))
+}
+
+/// Maps an f32 to a u32 with the same order (for finite values).
+#[inline]
+fn sortable_bits(x: f32) -> u32 {
+    let bits = x.to_bits();
+    if bits >> 31 == 1 {
+        !bits
+    } else {
+        bits | 0x8000_0000
+    }
 }
 
 impl PairFinder {
@@ -112,30 +137,35 @@ impl PairFinder {
     /// The result is exactly [`find_pairs_brute_force`]'s, in the same order.
     pub fn find_pairs_into(&mut self, bodies: &[Body], contacts: &mut Vec<Contact>) {
         contacts.clear();
-        self.fill_entries(bodies);
-        let entries = &self.entries;
+        self.sort_bodies(bodies);
+        let grouped = !self.groups.is_empty();
         for (g, &(g_start, g_end)) in self.ranges.iter().enumerate() {
             for (h, &(h_start, h_end)) in self.ranges.iter().enumerate().skip(g) {
-                if !self.groups.is_empty() && !self.groups[g].interacts_with(self.groups[h]) {
+                if grouped && !self.groups[g].interacts_with(self.groups[h]) {
                     continue;
                 }
-                let first = &entries[g_start..g_end];
+                // Within groups that accept each other every pair does: no mask to check.
+                let sweep = Sweep {
+                    sorted: &self.sorted,
+                    bodies,
+                    check_layers: !grouped,
+                };
                 if g == h {
-                    sweep_one(first, bodies, contacts);
+                    sweep.one(g_start, g_end, contacts);
                 } else {
-                    sweep_two(first, &entries[h_start..h_end], bodies, contacts);
+                    sweep.two((g_start, g_end), (h_start, h_end), contacts);
                 }
             }
         }
         sort_contacts(bodies, contacts);
     }
 
-    /// Computes every valid body's bounds, picks the sweep axis and sorts by (layer group,
-    /// start on the axis, index).
-    fn fill_entries(&mut self, bodies: &[Body]) {
-        self.entries.clear();
+    /// Picks the sweep axis, groups the valid bodies by layers and sorts each group by (start
+    /// on the axis, index) into `sorted`.
+    fn sort_bodies(&mut self, bodies: &[Body]) {
         self.groups.clear();
         self.ranges.clear();
+        self.sorted.clear();
         // The axis along which the bodies' centres spread most: fewest overlaps on it.
         let mut sum = [0f64; 3];
         let mut sum_sq = [0f64; 3];
@@ -147,6 +177,9 @@ impl PairFinder {
                 sum_sq[axis] += f64::from(value) * f64::from(value);
             }
             count += 1;
+            if self.groups.len() <= MAX_LAYER_GROUPS && !self.groups.contains(&body.layers) {
+                self.groups.push(body.layers);
+            }
         }
         if count == 0 {
             return;
@@ -158,57 +191,102 @@ impl PairFinder {
             .unwrap_or(0);
         let (o1, o2) = ((axis + 1) % 3, (axis + 2) % 3);
 
-        for body in bodies.iter().filter(|b| b.is_valid()) {
-            self.groups.push(body.layers);
-        }
         self.groups.sort_unstable();
-        self.groups.dedup();
         if self.groups.len() > MAX_LAYER_GROUPS {
             self.groups.clear();
         }
-
+        let group_count = self.groups.len().max(1);
+        if self.keys.len() < group_count {
+            self.keys.resize_with(group_count, Vec::new);
+        }
+        for keys in &mut self.keys {
+            keys.clear();
+        }
         for (index, body) in bodies.iter().enumerate() {
             if !body.is_valid() {
                 continue;
             }
-            let lo = body.start.min(body.end);
-            let hi = body.start.max(body.end);
-            // A margin far above f32 rounding, so that no pair the narrow phase accepts can
-            // be dropped here by a rounding difference.
-            let margin = body.radius * (1.0 + 1e-5) + hi.abs().max(lo.abs()).max_element() * 1e-6;
-            let lo = (lo - Vec3::splat(margin)).to_array();
-            let hi = (hi + Vec3::splat(margin)).to_array();
             let group = if self.groups.is_empty() {
                 0
             } else {
-                self.groups.binary_search(&body.layers).unwrap_or(0) as u32
+                self.groups.binary_search(&body.layers).unwrap_or(0)
             };
-            self.entries.push(Entry {
-                lo: lo[axis],
-                hi: hi[axis],
-                other_lo: [lo[o1], lo[o2]],
-                other_hi: [hi[o1], hi[o2]],
-                layers: body.layers,
-                group,
-                index: index as u32,
-            });
+            let lo = bounds(body).0.to_array()[axis];
+            self.keys[group].push(u64::from(sortable_bits(lo)) << 32 | index as u64);
         }
-        self.entries.sort_unstable_by(|p, q| {
-            p.group
-                .cmp(&q.group)
-                .then(p.lo.total_cmp(&q.lo))
-                .then(p.index.cmp(&q.index))
-        });
-        let mut start = 0;
-        while start < self.entries.len() {
-            let group = self.entries[start].group;
-            let end = start
-                + self.entries[start..]
-                    .iter()
-                    .take_while(|e| e.group == group)
-                    .count();
-            self.ranges.push((start, end));
-            start = end;
+        for keys in &mut self.keys[..group_count] {
+            keys.sort_unstable();
+            let start = self.sorted.lo.len();
+            for &key in keys.iter() {
+                let index = key as u32;
+                let (lo, hi) = bounds(&bodies[index as usize]);
+                let (lo, hi) = (lo.to_array(), hi.to_array());
+                self.sorted.lo.push(lo[axis]);
+                self.sorted.hi.push(hi[axis]);
+                self.sorted.rest.push([lo[o1], lo[o2], hi[o1], hi[o2]]);
+                self.sorted.index.push(index);
+            }
+            self.ranges.push((start, self.sorted.lo.len()));
+        }
+    }
+}
+
+/// One sweep over sorted groups.
+struct Sweep<'a> {
+    sorted: &'a Sorted,
+    bodies: &'a [Body],
+    check_layers: bool,
+}
+
+impl Sweep<'_> {
+    /// All pairs within the sorted range `start..end`.
+    fn one(&self, start: usize, end: usize, contacts: &mut Vec<Contact>) {
+        let lo = &self.sorted.lo[..end];
+        for i in start..end {
+            let hi = self.sorted.hi[i];
+            for (j, &other_lo) in lo.iter().enumerate().skip(i + 1) {
+                if other_lo > hi {
+                    break;
+                }
+                self.candidate(i, j, contacts);
+            }
+        }
+    }
+
+    /// All pairs with one body in each of two sorted ranges: a merge of the two, each body
+    /// scanning the bodies of the other range that start within its interval.
+    fn two(&self, first: (usize, usize), second: (usize, usize), contacts: &mut Vec<Contact>) {
+        let lo = &self.sorted.lo;
+        let hi = &self.sorted.hi;
+        let (mut i, mut j) = (first.0, second.0);
+        while i < first.1 && j < second.1 {
+            let (e, from, to) = if lo[i] <= lo[j] {
+                i += 1;
+                (i - 1, j, second.1)
+            } else {
+                j += 1;
+                (j - 1, i, first.1)
+            };
+            let e_hi = hi[e];
+            for (k, &other_lo) in lo[..to].iter().enumerate().skip(from) {
+                if other_lo > e_hi {
+                    break;
+                }
+                self.candidate(e, k, contacts);
+            }
+        }
+    }
+
+    #[inline]
+    fn candidate(&self, i: usize, j: usize, contacts: &mut Vec<Contact>) {
+        let (p, q) = (&self.sorted.rest[i], &self.sorted.rest[j]);
+        let overlap = p[0] <= q[2] && q[0] <= p[2] && p[1] <= q[3] && q[1] <= p[3];
+        if !overlap {
+            return;
+        }
+        let (a, b) = (self.sorted.index[i] as usize, self.sorted.index[j] as usize);
+        if !self.check_layers || self.bodies[a].layers.interacts_with(self.bodies[b].layers) {
+            test_pair(self.bodies, a, b, contacts);
         }
     }
 }
@@ -236,46 +314,6 @@ pub fn find_pairs_brute_force(bodies: &[Body]) -> Vec<Contact> {
     }
     sort_contacts(bodies, &mut contacts);
     contacts
-}
-
-/// All pairs within one sorted group.
-fn sweep_one(entries: &[Entry], bodies: &[Body], contacts: &mut Vec<Contact>) {
-    for (i, e) in entries.iter().enumerate() {
-        for o in &entries[i + 1..] {
-            if o.lo > e.hi {
-                break;
-            }
-            candidate(e, o, bodies, contacts);
-        }
-    }
-}
-
-/// All pairs with one body in each of two sorted groups: a merge of the two sorted lists, each
-/// body scanning the other list's bodies that start within its interval.
-fn sweep_two(first: &[Entry], second: &[Entry], bodies: &[Body], contacts: &mut Vec<Contact>) {
-    let (mut i, mut j) = (0, 0);
-    while i < first.len() && j < second.len() {
-        if first[i].lo <= second[j].lo {
-            let e = &first[i];
-            for o in second[j..].iter().take_while(|o| o.lo <= e.hi) {
-                candidate(e, o, bodies, contacts);
-            }
-            i += 1;
-        } else {
-            let e = &second[j];
-            for o in first[i..].iter().take_while(|o| o.lo <= e.hi) {
-                candidate(e, o, bodies, contacts);
-            }
-            j += 1;
-        }
-    }
-}
-
-#[inline]
-fn candidate(e: &Entry, o: &Entry, bodies: &[Body], contacts: &mut Vec<Contact>) {
-    if e.overlaps_other_axes(o) && e.layers.interacts_with(o.layers) {
-        test_pair(bodies, e.index as usize, o.index as usize, contacts);
-    }
 }
 
 /// `(id, index)` order of two bodies.
