@@ -575,7 +575,8 @@ mod tests {
         let mut cases = 0;
         for (direction, perpendicular) in directions(40) {
             for k in 0..12 {
-                let around = Quat::from_axis_angle(direction, k as f32 * 0.5236);
+                let around =
+                    Quat::from_axis_angle(direction, k as f32 * std::f32::consts::FRAC_PI_6);
                 let side = around * perpendicular;
                 // Centre-on up to just inside the combined radius of 0.55.
                 for offset in [0.0, 0.1, 0.25, 0.4, 0.5, 0.53, 0.545] {
@@ -602,7 +603,8 @@ mod tests {
     fn fast_projectile_passing_beside_a_target_does_not_hit() {
         for (direction, perpendicular) in directions(40) {
             for k in 0..12 {
-                let side = Quat::from_axis_angle(direction, k as f32 * 0.5236) * perpendicular;
+                let side = Quat::from_axis_angle(direction, k as f32 * std::f32::consts::FRAC_PI_6)
+                    * perpendicular;
                 for offset in [0.556, 0.6, 1.0, 3.0] {
                     for phase in [0.0, 0.37, 0.71] {
                         assert_eq!(
