@@ -1,5 +1,7 @@
 //! Shared fixtures of the integration tests and GPU benchmarks: the GPU context (or a clear
 //! skip), small meshes, textures and scenes.
+pub mod batching;
+
 use bevy_ecs::world::World;
 use engine::app::App;
 use engine::assets::{Aabb, Assets, ColorSpace, MeshData, Submesh, TextureData, Vertex};

@@ -1,9 +1,9 @@
-//! Render batching (issue item 12a): extraction + grouping by (mesh, material) + instance
-//! packing of 100,000 instances over 10 (mesh, material) pairs, against a floor — a plain loop
-//! writing the same instance buffer from an array of world transforms already sorted by group.
-//! Both compute the world and normal matrices; the difference is the ECS query, the grouping
-//! and the copy into one contiguous buffer. No GPU involved (the upload itself is one
-//! `write_buffer` of the packed bytes).
+//! Render batching: extraction + grouping by (mesh, material) + instance packing of 100,000
+//! instances over 10 (mesh, material) pairs, against a floor — a plain loop writing the same
+//! instance buffer from an array of world transforms already sorted by group. Both compute the
+//! world and normal matrices; the difference is the ECS query, the grouping and the copy into
+//! one contiguous buffer. No GPU involved: `cargo bench -p engine-tests --bench batching` times
+//! the same path with the renderer's upload.
 //!
 //! Run: `cargo bench -p engine-bench --bench render`
 use bevy_ecs::prelude::*;

@@ -4,8 +4,8 @@
 //!
 //! Frame flow: `Render` schedule → [`extract_render_batches`] fills [`RenderBatches`]; then the
 //! caller (window layer, capture, tests) calls [`Renderer::render`] with a target view and a
-//! command encoder — prepare (uploads, grow-only instance buffer) and encode (world pass,
-//! cockpit pass) — and submits. Components, resources and batching build without the `render`
+//! command encoder — [`Renderer::prepare`] (uploads, grow-only instance buffer) and encode
+//! (world pass, cockpit pass) — and submits. Components, resources and batching build without the `render`
 //! feature; everything that touches wgpu needs it.
 mod batch;
 mod components;
@@ -56,7 +56,7 @@ pub use pipeline::{
     sample_count_for, validate_wgsl,
 };
 #[cfg(feature = "render")]
-pub use renderer::{RenderTarget, Renderer, RendererConfig, SWEEP_INTERVAL};
+pub use renderer::{PreparedFrame, RenderTarget, Renderer, RendererConfig, SWEEP_INTERVAL};
 #[cfg(feature = "render")]
 pub use surface::{Acquired, SurfaceFrame, acquire, render_to_surface, surface_config};
 #[cfg(feature = "render")]

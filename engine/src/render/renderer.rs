@@ -94,6 +94,17 @@ struct MaterialSlots {
     staging: Vec<u8>,
 }
 
+/// What [`Renderer::prepare`] wrote for one frame.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct PreparedFrame {
+    /// Batches given material constants and a texture bind group.
+    pub batches: u32,
+    /// Instances written into the instance buffer.
+    pub instances: u32,
+    /// Bytes of those instances.
+    pub instance_bytes: u64,
+}
+
 /// Draws the extracted frame. Owns every GPU object except the target.
 #[derive(Debug)]
 pub struct Renderer {
@@ -110,6 +121,8 @@ pub struct Renderer {
     white: GpuTexture,
     texture_sets: HashMap<TextureSetKey, Resident<wgpu::BindGroup>>,
     material_slots: MaterialSlots,
+    /// The texture bind group of each batch this frame, in batch order (written by `prepare`).
+    set_keys: Vec<TextureSetKey>,
     /// Frames drawn so far (the clock of `Resident::last_used`).
     frame: u64,
     last_sweep: u64,
@@ -215,6 +228,7 @@ impl Renderer {
             white,
             texture_sets: HashMap::new(),
             material_slots,
+            set_keys: Vec::new(),
             frame: 0,
             trim_heap: false,
             last_sweep: 0,
@@ -275,7 +289,100 @@ impl Renderer {
         self.sweep(world);
     }
 
-    /// Records this frame into `encoder`, drawing into `target`: the world pass, then the
+    /// Prepares this frame's GPU data: the first half of [`Self::render`], which calls it
+    /// before recording the passes. Uploads the meshes and textures the batches draw that have
+    /// no GPU copy of their current generation (releasing CPU copies, see [`RetainCpuData`]),
+    /// writes the frame uniform, the material constants of every batch (creating texture bind
+    /// groups on first use) and every instance of [`RenderBatches`] into the instance buffer
+    /// (grow-only). The writes are queued on the context's queue and reach the GPU with its
+    /// next `submit`. Writes [`FrameStats::prepare`].
+    ///
+    /// Call it on its own only for a frame that is not drawn (to time or test the upload):
+    /// [`Self::render`] after it would prepare the frame a second time.
+    pub fn prepare(&mut self, world: &mut World) -> Result<PreparedFrame, RenderError> {
+        if self.ctx.is_lost() {
+            return Err(RenderError::DeviceLost);
+        }
+        if std::mem::take(&mut self.trim_heap) {
+            // The previous frame's uploads have been submitted and their staging buffers
+            // dropped by now; with the released CPU copies they were the largest allocations.
+            super::heap::return_freed_memory();
+        }
+        let start = Instant::now();
+        if !world.contains_resource::<RenderBatches>() {
+            return Err(RenderError::MissingRenderPlugin);
+        }
+        self.frame += 1;
+        // 1. Which meshes and textures need (re)uploading: never seen, or replaced.
+        self.find_pending(world);
+        // 2. Upload them, releasing CPU copies nobody asked to keep.
+        self.upload_pending(world);
+        let Some(batches) = world.get_resource::<RenderBatches>() else {
+            return Err(RenderError::MissingRenderPlugin);
+        };
+        self.write_frame_uniform(world, batches);
+        // 3. Texture bind groups and this frame's material constants, one slot per batch.
+        self.ensure_material_slots(batches.batches.len());
+        let stride = self.material_slots.stride as usize;
+        self.material_slots.staging.clear();
+        self.material_slots
+            .staging
+            .resize(batches.batches.len() * stride, 0);
+        let texture_assets = world.get_resource::<Assets<TextureData>>();
+        let mut set_keys = std::mem::take(&mut self.set_keys);
+        set_keys.clear();
+        for (i, batch) in batches.batches.iter().enumerate() {
+            let constants = MaterialUniform::from(&batch.material);
+            let at = i * stride;
+            if let Some(dst) = self
+                .material_slots
+                .staging
+                .get_mut(at..at + size_of::<MaterialUniform>())
+            {
+                dst.copy_from_slice(bytemuck::bytes_of(&constants));
+            }
+            set_keys.push(self.ensure_texture_set(&batch.material, texture_assets));
+        }
+        self.set_keys = set_keys;
+        if !self.material_slots.staging.is_empty() {
+            self.ctx.queue.write_buffer(
+                &self.material_slots.buffer,
+                0,
+                &self.material_slots.staging,
+            );
+        }
+        // 4. Instances.
+        let instances: &[u8] = bytemuck::cast_slice(&batches.instances);
+        let count = batches.instances.len() as u64;
+        if count > 0 {
+            if count > self.instance_capacity {
+                let capacity = count.next_power_of_two().max(64);
+                self.instance_buffer =
+                    Some(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
+                        label: Some("instance buffer"),
+                        size: capacity * size_of::<super::batch::InstanceData>() as u64,
+                        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                        mapped_at_creation: false,
+                    }));
+                self.instance_capacity = capacity;
+            }
+            if let Some(buffer) = &self.instance_buffer {
+                self.ctx.queue.write_buffer(buffer, 0, instances);
+            }
+        }
+        let prepared = PreparedFrame {
+            batches: batches.batches.len() as u32,
+            instances: count as u32,
+            instance_bytes: instances.len() as u64,
+        };
+        let elapsed = start.elapsed();
+        if let Some(mut stats) = world.get_resource_mut::<FrameStats>() {
+            stats.prepare = elapsed;
+        }
+        Ok(prepared)
+    }
+
+    /// Prepares (see [`Self::prepare`]) and records this frame into `encoder`, drawing into `target`: the world pass, then the
     /// cockpit pass. The caller submits the encoder (and may record an overlay into the same
     /// encoder first, e.g. egui into the surface's linear view). Writes [`FrameStats`],
     /// [`GpuAssetStats`] and [`ShaderStatus`].
@@ -306,12 +413,7 @@ impl Renderer {
         if !self.config.no_hot_reload {
             self.pipelines.poll_changes(&self.ctx.device);
         }
-        if std::mem::take(&mut self.trim_heap) {
-            // The previous frame's uploads have been submitted and their staging buffers
-            // dropped by now; with the released CPU copies they were the largest allocations.
-            super::heap::return_freed_memory();
-        }
-        let prepare_start = Instant::now();
+        self.prepare(world)?;
         let samples = self
             .config
             .samples
@@ -325,68 +427,12 @@ impl Renderer {
         for key in keys {
             self.pipelines.get(&self.ctx.device, key);
         }
-        if !world.contains_resource::<RenderBatches>() {
-            return Err(RenderError::MissingRenderPlugin);
-        }
-        self.frame += 1;
-        // 1. Which meshes and textures need (re)uploading: never seen, or replaced.
-        self.find_pending(world);
-        // 2. Upload them, releasing CPU copies nobody asked to keep.
-        self.upload_pending(world);
         let Some(batches) = world.get_resource::<RenderBatches>() else {
             return Err(RenderError::MissingRenderPlugin);
         };
-        self.write_frame_uniform(world, batches);
         let camera_present = batches.camera.is_some();
-        // 3. Texture bind groups and this frame's material constants, one slot per batch.
-        self.ensure_material_slots(batches.batches.len());
         let stride = self.material_slots.stride as usize;
-        self.material_slots.staging.clear();
-        self.material_slots
-            .staging
-            .resize(batches.batches.len() * stride, 0);
-        let texture_assets = world.get_resource::<Assets<TextureData>>();
-        let mut set_keys = Vec::with_capacity(batches.batches.len());
-        for (i, batch) in batches.batches.iter().enumerate() {
-            let constants = MaterialUniform::from(&batch.material);
-            let at = i * stride;
-            if let Some(dst) = self
-                .material_slots
-                .staging
-                .get_mut(at..at + size_of::<MaterialUniform>())
-            {
-                dst.copy_from_slice(bytemuck::bytes_of(&constants));
-            }
-            set_keys.push(self.ensure_texture_set(&batch.material, texture_assets));
-        }
-        if !self.material_slots.staging.is_empty() {
-            self.ctx.queue.write_buffer(
-                &self.material_slots.buffer,
-                0,
-                &self.material_slots.staging,
-            );
-        }
-        // 4. Instances.
         let count = batches.instances.len() as u64;
-        if count > 0 {
-            if count > self.instance_capacity {
-                let capacity = count.next_power_of_two().max(64);
-                self.instance_buffer =
-                    Some(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                        label: Some("instance buffer"),
-                        size: capacity * size_of::<super::batch::InstanceData>() as u64,
-                        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                        mapped_at_creation: false,
-                    }));
-                self.instance_capacity = capacity;
-            }
-            if let Some(buffer) = &self.instance_buffer {
-                self.ctx
-                    .queue
-                    .write_buffer(buffer, 0, bytemuck::cast_slice(&batches.instances));
-            }
-        }
-        let prepare = prepare_start.elapsed();
 
         // Encode.
         let encode_start = Instant::now();
@@ -401,7 +447,8 @@ impl Renderer {
                 else {
                     continue;
                 };
-                let Some(textures) = set_keys
+                let Some(textures) = self
+                    .set_keys
                     .get(i)
                     .and_then(|k| self.texture_sets.get(k))
                     .map(|r| &r.gpu)
@@ -472,7 +519,6 @@ impl Renderer {
         if let Some(mut stats) = world.get_resource_mut::<FrameStats>() {
             stats.draw_calls = draw_calls;
             stats.triangles = triangles;
-            stats.prepare = prepare;
             stats.encode = encode;
         }
         let mut assets = self.gpu_assets();

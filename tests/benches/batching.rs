@@ -1,0 +1,129 @@
+//! Batching with its upload: 100,000 instances over 10 (mesh, material) pairs, all in view,
+//! transforms changing every frame. Per iteration, the path a frame's instances take through
+//! the engine — the `Render` schedule (extract, frustum cull, batch, pack) and the renderer's
+//! real `prepare` (upload into its instance buffer) — against a floor that uploads the same
+//! bytes with one `write_buffer` from an already packed `Vec`. Both end with an empty `submit`
+//! and a wait for the queue, which is what carries out the queued writes. Moving the
+//! transforms between frames is not timed. Needs a GPU adapter (lavapipe works).
+//!
+//! Run: `cargo bench -p engine-tests --bench batching`
+use criterion::{Criterion, Throughput, criterion_group};
+use engine_tests::batching::{BatchingScene, INSTANCES};
+use engine_tests::gpu;
+use std::time::{Duration, Instant};
+
+/// Frames of each side in the paired summary (alternating, one of each per round).
+const PAIRED_ROUNDS: usize = 101;
+
+fn scene() -> Option<BatchingScene> {
+    let ctx = gpu("batching")?;
+    eprintln!("adapter: {}", ctx.adapter_name());
+    BatchingScene::new(&ctx)
+        .map_err(|e| eprintln!("batching scene: {e}"))
+        .ok()
+}
+
+/// One timed engine frame (the transforms move first, untimed).
+fn engine_frame(scene: &mut BatchingScene) -> Duration {
+    scene.advance();
+    let start = Instant::now();
+    if let Err(e) = scene.frame() {
+        eprintln!("frame: {e}");
+    }
+    start.elapsed()
+}
+
+/// One timed floor upload.
+fn floor_frame(scene: &mut BatchingScene) -> Duration {
+    let start = Instant::now();
+    if let Err(e) = scene.floor() {
+        eprintln!("floor: {e}");
+    }
+    start.elapsed()
+}
+
+fn batching(c: &mut Criterion) {
+    let Some(mut scene) = scene() else {
+        return;
+    };
+    let mut group = c.benchmark_group("batching_upload_100k_10_pairs");
+    group.throughput(Throughput::Elements(INSTANCES as u64));
+    group.sample_size(30);
+    group.bench_function("engine_extract_batch_prepare", |b| {
+        b.iter_custom(|iters| (0..iters).map(|_| engine_frame(&mut scene)).sum())
+    });
+    group.bench_function("floor_one_write_buffer", |b| {
+        b.iter_custom(|iters| (0..iters).map(|_| floor_frame(&mut scene)).sum())
+    });
+    group.finish();
+}
+
+/// Median of some durations, in milliseconds.
+fn median_ms(times: &mut [Duration]) -> f64 {
+    times.sort();
+    times[times.len() / 2].as_secs_f64() * 1e3
+}
+
+/// Engine and floor frames alternate (one of each per round) so both see the same machine
+/// load; their medians are compared. On a shared machine this ratio is steadier than that of
+/// the two criterion runs above.
+fn paired_summary() {
+    let Some(mut scene) = scene() else {
+        return;
+    };
+    let (mut engine, mut floor) = (Vec::new(), Vec::new());
+    let (mut extract, mut prepare) = (Vec::new(), Vec::new());
+    for n in 0..PAIRED_ROUNDS {
+        // Alternate which goes first, so neither always runs on a warm cache.
+        if n % 2 == 0 {
+            engine.push(engine_frame(&mut scene));
+            floor.push(floor_frame(&mut scene));
+        } else {
+            floor.push(floor_frame(&mut scene));
+            engine.push(engine_frame(&mut scene));
+        }
+        let stats = scene.stats();
+        extract.push(stats.extract);
+        prepare.push(stats.prepare);
+    }
+    let (e, f) = (median_ms(&mut engine), median_ms(&mut floor));
+    let (x, p) = (median_ms(&mut extract), median_ms(&mut prepare));
+    let per = |ms: f64| ms * 1e6 / INSTANCES as f64;
+    println!();
+    println!("paired: {PAIRED_ROUNDS} alternating frames of each; medians");
+    println!("| | median | per instance |\n|---|---|---|");
+    println!(
+        "| engine (Render + prepare) | {e:.3} ms | {:.1} ns |",
+        per(e)
+    );
+    println!(
+        "| floor (one write_buffer) | {f:.3} ms | {:.1} ns |",
+        per(f)
+    );
+    println!("| ratio | **{:.2}×** | |", e / f);
+    println!();
+    println!("engine frame, median of each part (FrameStats):");
+    println!("| part | median | per instance |\n|---|---|---|");
+    println!(
+        "| extract + cull + batch + pack | {x:.3} ms | {:.1} ns |",
+        per(x)
+    );
+    println!("| prepare (upload calls) | {p:.3} ms | {:.1} ns |", per(p));
+    let rest = e - x - p;
+    println!(
+        "| submit + wait (frame − the two) | {rest:.3} ms | {:.1} ns |",
+        per(rest)
+    );
+}
+
+criterion_group!(benches, batching);
+
+fn main() {
+    benches();
+    Criterion::default().configure_from_args().final_summary();
+    // `cargo bench -- --test` runs this binary once per benchmark, without timing: no summary.
+    let testing = std::env::args().any(|a| a == "--test" || a == "--list");
+    if !testing {
+        paired_summary();
+    }
+}

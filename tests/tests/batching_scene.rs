@@ -1,0 +1,53 @@
+//! The scene of the `batching` benchmark measures what it claims: every frame extracts, batches
+//! and uploads all 100,000 instances in 10 batches, with transforms that change every frame.
+use anyhow::Result;
+use engine::render::{InstanceData, RenderBatches};
+use engine_tests::batching::{BatchingScene, INSTANCES, MATERIALS, MESHES};
+use engine_tests::gpu;
+
+#[test]
+fn batching_bench_scene_uploads_every_instance_in_ten_batches_each_frame() -> Result<()> {
+    let Some(ctx) = gpu("batching_bench_scene_uploads_every_instance_in_ten_batches_each_frame")
+    else {
+        return Ok(());
+    };
+    let mut scene = BatchingScene::new(&ctx)?;
+    let bytes = INSTANCES * size_of::<InstanceData>();
+    assert_eq!(
+        scene.floor_bytes().len(),
+        bytes,
+        "the floor uploads the bytes of every instance"
+    );
+    let before = scene.world().resource::<RenderBatches>().instances.clone();
+    scene.advance();
+    let prepared = scene.frame()?;
+    assert_eq!(
+        prepared.instances as usize, INSTANCES,
+        "prepare uploads every instance: all are in view"
+    );
+    assert_eq!(
+        prepared.batches as usize,
+        MESHES * MATERIALS,
+        "one batch per (mesh, material) pair"
+    );
+    assert_eq!(
+        prepared.instance_bytes as usize, bytes,
+        "the engine uploads as many bytes as the floor"
+    );
+    let stats = scene.stats();
+    assert_eq!(stats.instances as usize, INSTANCES, "all extracted");
+    assert_eq!(stats.batches as usize, MESHES * MATERIALS, "all batched");
+    assert!(
+        scene.renderer().instance_capacity() >= INSTANCES as u64,
+        "the instance buffer holds them all"
+    );
+    let after = &scene.world().resource::<RenderBatches>().instances;
+    let moved = before
+        .iter()
+        .zip(after)
+        .filter(|(a, b)| a.world_from_local != b.world_from_local)
+        .count();
+    assert_eq!(moved, INSTANCES, "every transform changes between frames");
+    scene.floor()?;
+    Ok(())
+}
