@@ -42,6 +42,15 @@ fn floor_frame(scene: &mut BatchingScene) -> Duration {
     start.elapsed()
 }
 
+/// One timed plain-loop packing and upload.
+fn packing_floor_frame(scene: &mut BatchingScene) -> Duration {
+    let start = Instant::now();
+    if let Err(e) = scene.floor_with_packing() {
+        eprintln!("packing floor: {e}");
+    }
+    start.elapsed()
+}
+
 fn batching(c: &mut Criterion) {
     let Some(mut scene) = scene() else {
         return;
@@ -66,12 +75,13 @@ fn median_ms(times: &mut [Duration]) -> f64 {
 
 /// Engine and floor frames alternate (one of each per round) so both see the same machine
 /// load; their medians are compared. On a shared machine this ratio is steadier than that of
-/// the two criterion runs above.
+/// the two criterion runs above. A third frame per round, the plain-loop packing floor, shows
+/// how much of the engine's time any renderer would spend computing the instance data.
 fn paired_summary() {
     let Some(mut scene) = scene() else {
         return;
     };
-    let (mut engine, mut floor) = (Vec::new(), Vec::new());
+    let (mut engine, mut floor, mut packing) = (Vec::new(), Vec::new(), Vec::new());
     let (mut extract, mut prepare) = (Vec::new(), Vec::new());
     for n in 0..PAIRED_ROUNDS {
         // Alternate which goes first, so neither always runs on a warm cache.
@@ -82,11 +92,13 @@ fn paired_summary() {
             floor.push(floor_frame(&mut scene));
             engine.push(engine_frame(&mut scene));
         }
+        packing.push(packing_floor_frame(&mut scene));
         let stats = scene.stats();
         extract.push(stats.extract);
         prepare.push(stats.prepare);
     }
     let (e, f) = (median_ms(&mut engine), median_ms(&mut floor));
+    let pf = median_ms(&mut packing);
     let (x, p) = (median_ms(&mut extract), median_ms(&mut prepare));
     let per = |ms: f64| ms * 1e6 / INSTANCES as f64;
     println!();
@@ -101,6 +113,11 @@ fn paired_summary() {
         per(f)
     );
     println!("| ratio | **{:.2}×** | |", e / f);
+    println!(
+        "| plain-loop packing + the same upload | {pf:.3} ms | {:.1} ns |",
+        per(pf)
+    );
+    println!("| engine / that | {:.2}× | |", e / pf);
     println!();
     println!("engine frame, median of each part (FrameStats):");
     println!("| part | median | per instance |\n|---|---|---|");

@@ -16,8 +16,8 @@ use engine::app::{App, Render};
 use engine::assets::{Assets, MeshData};
 use engine::camera::{Camera, CameraView};
 use engine::render::{
-    FrameStats, GpuContext, Material, Mesh, PreparedFrame, RenderBatches, RenderError, Renderer,
-    RendererConfig,
+    FrameStats, GpuContext, InstanceData, Material, Mesh, PreparedFrame, RenderBatches,
+    RenderError, Renderer, RendererConfig,
 };
 use engine::transform::{GlobalTransform, Transform};
 use glam::{Affine3A, Quat, Vec3, Vec3A};
@@ -40,6 +40,9 @@ pub struct BatchingScene {
     frame: u32,
     floor_bytes: Vec<u8>,
     floor_buffer: wgpu::Buffer,
+    /// The transforms of frame 0 already sorted by batch, for [`Self::floor_with_packing`].
+    sorted: Vec<GlobalTransform>,
+    packed: Vec<InstanceData>,
 }
 
 impl std::fmt::Debug for BatchingScene {
@@ -89,6 +92,11 @@ impl BatchingScene {
             })
             .collect();
         let base: Vec<_> = (0..INSTANCES).map(transform).collect();
+        let pairs = MESHES * MATERIALS;
+        let sorted = (0..pairs)
+            .flat_map(|pair| base.iter().skip(pair).step_by(pairs))
+            .map(|&affine| GlobalTransform::from_affine(affine))
+            .collect();
         // Interleaved in the table: the worst order for a "same key as the last one" cache.
         world.spawn_batch(base.iter().enumerate().map(|(i, &affine)| {
             let pair = i % (MESHES * MATERIALS);
@@ -114,7 +122,7 @@ impl BatchingScene {
         let globals = world.query_filtered::<&mut GlobalTransform, With<Mesh>>();
         let floor_buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
             label: Some("batching floor buffer"),
-            size: (INSTANCES * size_of::<engine::render::InstanceData>()) as u64,
+            size: (INSTANCES * size_of::<InstanceData>()) as u64,
             usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
@@ -126,6 +134,8 @@ impl BatchingScene {
             frame: 0,
             floor_bytes: Vec::new(),
             floor_buffer,
+            sorted,
+            packed: Vec::with_capacity(INSTANCES),
         };
         scene.frame()?;
         scene.floor_bytes =
@@ -186,6 +196,23 @@ impl BatchingScene {
         let ctx = self.renderer.context();
         ctx.queue
             .write_buffer(&self.floor_buffer, 0, &self.floor_bytes);
+        ctx.queue.submit(std::iter::empty());
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .map_err(|_| RenderError::DeviceLost)?;
+        Ok(())
+    }
+
+    /// A second floor, the least any renderer does per frame: compute every instance's data
+    /// (world and normal matrix) in a plain loop over transforms already sorted by batch, then
+    /// the same upload as [`Self::floor`].
+    pub fn floor_with_packing(&mut self) -> Result<(), RenderError> {
+        self.packed.clear();
+        self.packed
+            .extend(self.sorted.iter().map(InstanceData::from_global));
+        let ctx = self.renderer.context();
+        ctx.queue
+            .write_buffer(&self.floor_buffer, 0, bytemuck::cast_slice(&self.packed));
         ctx.queue.submit(std::iter::empty());
         ctx.device
             .poll(wgpu::PollType::wait_indefinitely())

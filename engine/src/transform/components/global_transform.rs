@@ -81,20 +81,31 @@ impl GlobalTransform {
     /// still maps the normals of the faces that keep an area (those of a squashed axis) to
     /// the right direction — or the identity when even that is zero or not finite.
     pub fn normal_matrix(&self) -> Mat3 {
-        let m = Mat3::from(self.0.matrix3);
-        let det = m.determinant();
-        let scale = m.x_axis.length() * m.y_axis.length() * m.z_axis.length();
-        if det.is_finite() && scale.is_finite() && det.abs() > 1e-12 * scale && scale > 0.0 {
-            let n = m.inverse().transpose();
+        let m = self.0.matrix3;
+        // The inverse-transpose is the cofactor matrix over the determinant: one set of cross
+        // products serves the determinant, the inverse and the fallback (this runs once per
+        // drawn instance per frame).
+        let cofactor = Mat3::from_cols(
+            m.y_axis.cross(m.z_axis).into(),
+            m.z_axis.cross(m.x_axis).into(),
+            m.x_axis.cross(m.y_axis).into(),
+        );
+        let det = Vec3::from(m.x_axis).dot(cofactor.x_axis);
+        // |x|·|y|·|z| in f64, where the product of squares cannot overflow.
+        let scale = (f64::from(m.x_axis.length_squared())
+            * f64::from(m.y_axis.length_squared())
+            * f64::from(m.z_axis.length_squared()))
+        .sqrt();
+        if det.is_finite()
+            && scale.is_finite()
+            && f64::from(det.abs()) > 1e-12 * scale
+            && scale > 0.0
+        {
+            let n = cofactor * (1.0 / det);
             if n.is_finite() {
                 return n;
             }
         }
-        let cofactor = Mat3::from_cols(
-            m.y_axis.cross(m.z_axis),
-            m.z_axis.cross(m.x_axis),
-            m.x_axis.cross(m.y_axis),
-        );
         let largest = cofactor
             .to_cols_array()
             .iter()
