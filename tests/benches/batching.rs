@@ -85,7 +85,7 @@ fn paired_summary() {
     let (mut extract, mut prepare) = (Vec::new(), Vec::new());
     for n in 0..PAIRED_ROUNDS {
         // Alternate which goes first, so neither always runs on a warm cache.
-        if n % 2 == 0 {
+        if n.is_multiple_of(2) {
             engine.push(engine_frame(&mut scene));
             floor.push(floor_frame(&mut scene));
         } else {

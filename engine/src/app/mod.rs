@@ -22,8 +22,9 @@
 //! [`Renderer`](crate::render::Renderer) (the window runner for a window, the game's headless
 //! loop, [`capture_app_frame`](crate::render::capture_app_frame) and the benchmarks offscreen)
 //! calls [`Renderer::render`](crate::render::Renderer::render) with the world and a target:
-//! it uploads what the batches need (meshes and textures by handle and generation, every
-//! batch's material constants, the instances), records the world pass and the cockpit pass,
+//! it uploads what the batches need ([`Renderer::prepare`](crate::render::Renderer::prepare):
+//! meshes and textures by handle and generation, every batch's material constants, the
+//! instances), records the world pass and the cockpit pass,
 //! writes [`FrameStats`](crate::render::FrameStats) and
 //! [`GpuAssetStats`](crate::render::GpuAssetStats), and frees GPU copies no entity uses any
 //! more. The caller may record an overlay (egui) into the same encoder, then submits. A frame

@@ -382,9 +382,10 @@ impl Renderer {
         Ok(prepared)
     }
 
-    /// Prepares (see [`Self::prepare`]) and records this frame into `encoder`, drawing into `target`: the world pass, then the
-    /// cockpit pass. The caller submits the encoder (and may record an overlay into the same
-    /// encoder first, e.g. egui into the surface's linear view). Writes [`FrameStats`],
+    /// Prepares this frame (see [`Self::prepare`]) and records it into `encoder`, drawing into
+    /// `target`: the world pass, then the cockpit pass. The caller submits the encoder (and may
+    /// record an overlay into the same encoder first, e.g. egui into the surface's linear
+    /// view); that submit also carries out the prepared writes. Writes [`FrameStats`],
     /// [`GpuAssetStats`] and [`ShaderStatus`].
     ///
     /// Reads [`RenderBatches`] (filled in `Render` by
