@@ -17,7 +17,6 @@ const PAIRED_ROUNDS: usize = 101;
 
 fn scene() -> Option<BatchingScene> {
     let ctx = gpu("batching")?;
-    eprintln!("adapter: {}", ctx.adapter_name());
     BatchingScene::new(&ctx)
         .map_err(|e| eprintln!("batching scene: {e}"))
         .ok()
@@ -136,6 +135,11 @@ fn paired_summary() {
 criterion_group!(benches, batching);
 
 fn main() {
+    // Without an adapter: the one skip line, nothing else.
+    let Some(ctx) = gpu("batching") else {
+        return;
+    };
+    eprintln!("adapter: {}", ctx.adapter_name());
     benches();
     Criterion::default().configure_from_args().final_summary();
     // `cargo bench -- --test` runs this binary once per benchmark, without timing: no summary.
