@@ -297,6 +297,9 @@ impl Renderer {
     /// (grow-only). The writes are queued on the context's queue and reach the GPU with its
     /// next `submit`. Writes [`FrameStats::prepare`].
     ///
+    /// Reads [`RenderBatches`], [`Assets<MeshData>`], [`Assets<TextureData>`],
+    /// [`DirectionalLight`], [`AmbientLight`] and [`DebugView`].
+    ///
     /// Call it on its own only for a frame that is not drawn (to time or test the upload):
     /// [`Self::render`] after it would prepare the frame a second time.
     pub fn prepare(&mut self, world: &mut World) -> Result<PreparedFrame, RenderError> {
