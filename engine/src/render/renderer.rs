@@ -117,9 +117,10 @@ pub struct Renderer {
     warned_released: HashSet<(bool, u32, u32)>,
     pending_meshes: Vec<Handle<MeshData>>,
     pending_textures: Vec<Handle<TextureData>>,
-    /// Uploads released CPU copies this frame: once their staging buffers are gone (the next
-    /// frame), the freed pages go back to the system.
-    trim_heap: bool,
+    /// Frames left at whose start freed heap pages go back to the system: set after uploads
+    /// that released CPU copies (their staging buffers are gone by the next frame; the
+    /// driver's work for the new assets frees more in the frames after).
+    trim_heap: u8,
     instance_buffer: Option<wgpu::Buffer>,
     instance_capacity: u64,
     targets: Option<FrameTargets>,
@@ -216,7 +217,7 @@ impl Renderer {
             texture_sets: HashMap::new(),
             material_slots,
             frame: 0,
-            trim_heap: false,
+            trim_heap: 0,
             last_sweep: 0,
             warned_released: HashSet::new(),
             pending_meshes: Vec::new(),
@@ -306,9 +307,11 @@ impl Renderer {
         if !self.config.no_hot_reload {
             self.pipelines.poll_changes(&self.ctx.device);
         }
-        if std::mem::take(&mut self.trim_heap) {
+        if self.trim_heap > 0 {
             // The previous frame's uploads have been submitted and their staging buffers
-            // dropped by now; with the released CPU copies they were the largest allocations.
+            // dropped by now; with the released CPU copies they were the largest allocations,
+            // and the driver frees its own work for the new assets over the next frames.
+            self.trim_heap -= 1;
             super::heap::return_freed_memory();
         }
         let prepare_start = Instant::now();
@@ -584,6 +587,7 @@ impl Renderer {
             .cloned()
             .unwrap_or_default();
         let frame = self.frame;
+        let mut staged: u64 = 0;
         if let Some(mut assets) = world.get_resource_mut::<Assets<MeshData>>() {
             for h in std::mem::take(&mut self.pending_meshes) {
                 let Some(generation) = assets.generation(h) else {
@@ -605,6 +609,11 @@ impl Renderer {
                 let gpu = GpuMesh::upload(&self.ctx.device, data, &format!("mesh {}", h.index()));
                 if gpu.is_some() && !retain.keeps_mesh(h) {
                     data.release_cpu_data();
+                }
+                staged += gpu.as_ref().map_or(0, |g| g.bytes);
+                if staged >= UPLOAD_FLUSH_BYTES {
+                    flush_uploads(&self.ctx);
+                    staged = 0;
                 }
                 // Replaces (and so frees) the copy of an older generation.
                 self.meshes.insert(
@@ -644,6 +653,11 @@ impl Renderer {
                 if !retain.keeps_texture(h) {
                     data.release_cpu_data();
                 }
+                staged += gpu.bytes;
+                if staged >= UPLOAD_FLUSH_BYTES {
+                    flush_uploads(&self.ctx);
+                    staged = 0;
+                }
                 let replaced = self
                     .textures
                     .insert(
@@ -663,7 +677,7 @@ impl Renderer {
                 }
             }
         }
-        self.trim_heap = true;
+        self.trim_heap = super::heap::TRIM_FRAMES;
         let held = self.gpu_assets();
         log::info!(
             "GPU assets: {} meshes ({:.1} MB), {} textures ({:.1} MB), {} texture sets, {} \
@@ -836,5 +850,22 @@ impl Renderer {
         let depth = make("depth buffer", DEPTH_FORMAT);
         let msaa = (samples > 1).then(|| make("msaa colour", target.format));
         self.targets = Some(FrameTargets { key, depth, msaa });
+    }
+}
+
+/// Staged upload bytes after which the renderer submits what it has written and waits for the
+/// GPU before uploading more; see [`flush_uploads`].
+const UPLOAD_FLUSH_BYTES: u64 = 4 << 20;
+
+/// Submits the uploads written so far and waits until the GPU has copied them, so wgpu frees
+/// their staging buffers before the next uploads allocate theirs. Without it every staging
+/// buffer of a frame's uploads stays alive until the frame is submitted, interleaved with the
+/// textures in the driver's memory blocks; the blocks outlive the staging buffers, so on a
+/// device whose memory is process memory (lavapipe) their pages stay resident, about doubling
+/// what a scene's textures cost. With it, the next texture reuses the freed staging range.
+fn flush_uploads(ctx: &GpuContext) {
+    ctx.queue.submit(std::iter::empty());
+    if let Err(e) = ctx.device.poll(wgpu::PollType::wait_indefinitely()) {
+        log::warn!("waiting for uploads failed: {e}");
     }
 }

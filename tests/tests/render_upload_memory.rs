@@ -1,0 +1,138 @@
+//! Uploading a scene's worth of textures in one frame costs about their GPU bytes in resident
+//! memory, not twice that: the CPU copies are released, and the staging buffers of the uploads
+//! do not stay resident between the textures in the driver's memory blocks (on lavapipe, GPU
+//! memory is process memory, so both show in `VmRSS`; on a real GPU the growth is smaller
+//! still). Its own test binary, so no other test allocates in the same process while it
+//! measures. Linux only (reads `/proc/self/statm`).
+//!
+//! Without an adapter it prints one skip line and passes, unless `ENGINE_REQUIRE_GPU=1`.
+use anyhow::{Context as _, Result};
+use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
+use engine::camera::ViewportSize;
+use engine::render::{GpuAssetStats, Material, Mesh, OffscreenTarget, Renderer, RendererConfig};
+use engine::transform::Transform;
+use engine_tests::{app, camera_at, gpu, quad};
+use glam::Vec3;
+
+/// Resident set size in bytes, from `/proc/self/statm` (pages × page size, 4 KiB here).
+fn rss_bytes() -> Result<u64> {
+    let statm = std::fs::read_to_string("/proc/self/statm").context("/proc/self/statm")?;
+    let pages: u64 = statm
+        .split_whitespace()
+        .nth(1)
+        .context("statm has no resident field")?
+        .parse()
+        .context("statm resident field")?;
+    Ok(pages * 4096)
+}
+
+/// A 1024×1024 texture whose texels differ from texture to texture (nothing a driver could
+/// share or leave untouched), with its mip chain.
+fn noise_texture(seed: u32) -> Result<TextureData> {
+    let side = 1024u32;
+    let mut state = seed.wrapping_mul(0x9E37_79B9) | 1;
+    let mut data = Vec::with_capacity((side * side * 4) as usize);
+    for _ in 0..side * side {
+        state ^= state << 13;
+        state ^= state >> 17;
+        state ^= state << 5;
+        data.extend_from_slice(&state.to_le_bytes());
+    }
+    TextureData::from_rgba8(side, side, data, ColorSpace::Srgb).context("1024x1024 texture")
+}
+
+#[test]
+fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result<()> {
+    let Some(ctx) = gpu("upload_memory") else {
+        return Ok(());
+    };
+    if !std::path::Path::new("/proc/self/statm").exists() {
+        println!("SKIP upload_memory: no /proc/self/statm on this system");
+        return Ok(());
+    }
+    let (w, h) = (64, 48);
+    let mut renderer = Renderer::new(
+        &ctx,
+        RendererConfig {
+            no_hot_reload: true,
+            samples: Some(1),
+            ..Default::default()
+        },
+    )?;
+    let target = OffscreenTarget::new(&renderer, w, h)?;
+    let mut app = app();
+    app.insert_resource(ViewportSize {
+        width: w,
+        height: h,
+    });
+    let mesh = app
+        .world_mut()
+        .resource_mut::<Assets<MeshData>>()
+        .add(quad());
+    camera_at(&mut app, Vec3::ZERO, Vec3::Z);
+    // Warm up on an untextured quad: pipelines, targets and the driver's first blocks exist.
+    app.world_mut()
+        .spawn((Mesh::new(mesh), Transform::from_xyz(0.0, 0.0, 8.0)));
+    for _ in 0..3 {
+        app.update();
+        target.render_and_wait(&mut renderer, app.world_mut())?;
+    }
+    let before_gpu = renderer.gpu_assets().texture_bytes;
+    let start = rss_bytes()?;
+
+    // Twelve textures of 1024×1024 (5.6 MB each with mips), all drawn, so all are uploaded in
+    // the same frame, as a scene's are.
+    let count = 12;
+    for i in 0..count {
+        let texture = noise_texture(i + 1)?;
+        let handle = app
+            .world_mut()
+            .resource_mut::<Assets<TextureData>>()
+            .add(texture);
+        let x = (i % 4) as f32 - 1.5;
+        let y = (i / 4) as f32 - 1.0;
+        app.world_mut().spawn((
+            Mesh::new(mesh),
+            Material {
+                diffuse: Some(handle),
+                ..Material::default()
+            },
+            Transform::from_xyz(x * 2.2, y * 2.2, 10.0),
+        ));
+    }
+    // The upload frame, then two more (the renderer gives freed heap back a frame later).
+    for _ in 0..3 {
+        app.update();
+        target.render_and_wait(&mut renderer, app.world_mut())?;
+    }
+    let end = rss_bytes()?;
+    let stats = *app.world().resource::<GpuAssetStats>();
+    assert_eq!(
+        stats.textures, count,
+        "every texture is on the GPU: {stats:?}"
+    );
+    let textures = app.world().resource::<Assets<TextureData>>();
+    assert!(
+        textures.iter().all(|(_, t)| t.is_released()),
+        "every CPU copy is released after upload"
+    );
+    let gpu_bytes = stats.texture_bytes - before_gpu;
+    let growth = end.saturating_sub(start);
+    let ratio = growth as f64 / gpu_bytes as f64;
+    println!(
+        "resident memory {:.1} MB -> {:.1} MB, growth {:.1} MB for {:.1} MB of GPU textures \
+         ({ratio:.2}x)",
+        start as f64 / 1e6,
+        end as f64 / 1e6,
+        growth as f64 / 1e6,
+        gpu_bytes as f64 / 1e6
+    );
+    assert!(
+        ratio <= 1.5,
+        "resident memory grew by {:.1} MB for {:.1} MB of textures ({ratio:.2}x, at most 1.5x)",
+        growth as f64 / 1e6,
+        gpu_bytes as f64 / 1e6
+    );
+    assert_eq!(ctx.uncaptured_error_count(), 0, "no validation errors");
+    Ok(())
+}
