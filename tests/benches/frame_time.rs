@@ -1,5 +1,5 @@
 //! Headless frame time at 1280×720 of 10,000 cubes, instanced against one draw call per entity,
-//! on the same adapter in the same run (issue figure 12b). Needs a GPU adapter (lavapipe works).
+//! on the same adapter in the same run. Needs a GPU adapter (lavapipe works).
 //!
 //! Run: `cargo bench -p engine-tests --bench frame_time`
 use criterion::{Criterion, criterion_group, criterion_main};
