@@ -5,8 +5,11 @@ pub mod batching;
 use bevy_ecs::world::World;
 use engine::app::App;
 use engine::assets::{Aabb, Assets, ColorSpace, MeshData, Submesh, TextureData, Vertex};
+use engine::camera::ViewportSize;
 use engine::camera::{Camera, CameraPlugin};
-use engine::render::{GpuContext, Material, RenderPlugin};
+use engine::render::{
+    GpuContext, Material, OffscreenTarget, RenderError, RenderPlugin, Renderer, RendererConfig,
+};
 use engine::transform::{Transform, TransformPlugin};
 use glam::Vec3;
 use std::sync::OnceLock;
@@ -211,4 +214,36 @@ pub fn logged(level: log::Level, needle: &str) -> Vec<String> {
                 .collect()
         })
         .unwrap_or_default()
+}
+
+/// Resident set size of this process in bytes, from `/proc/self/statm` (pages × 4 KiB); `None`
+/// where the system has no `/proc` (the memory tests skip there).
+pub fn resident_bytes() -> Option<u64> {
+    let statm = std::fs::read_to_string("/proc/self/statm").ok()?;
+    let pages: u64 = statm.split_whitespace().nth(1)?.parse().ok()?;
+    Some(pages * 4096)
+}
+
+/// What the memory tests draw with: a renderer without shader hot reload or MSAA, a `w × h`
+/// offscreen target, and [`app`] sized to it.
+pub fn memory_test_setup(
+    ctx: &GpuContext,
+    w: u32,
+    h: u32,
+) -> Result<(Renderer, OffscreenTarget, App), RenderError> {
+    let renderer = Renderer::new(
+        ctx,
+        RendererConfig {
+            no_hot_reload: true,
+            samples: Some(1),
+            ..Default::default()
+        },
+    )?;
+    let target = OffscreenTarget::new(&renderer, w, h)?;
+    let mut app = app();
+    app.insert_resource(ViewportSize {
+        width: w,
+        height: h,
+    });
+    Ok((renderer, target, app))
 }

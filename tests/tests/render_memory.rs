@@ -5,48 +5,22 @@
 //! Without an adapter it prints one skip line and passes, unless `ENGINE_REQUIRE_GPU=1`.
 use anyhow::{Context as _, Result};
 use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
-use engine::camera::ViewportSize;
-use engine::render::{Material, Mesh, OffscreenTarget, Renderer, RendererConfig};
+use engine::render::{Material, Mesh};
 use engine::transform::Transform;
-use engine_tests::{app, camera_at, cube, gpu};
+use engine_tests::{camera_at, cube, gpu, memory_test_setup, resident_bytes};
 use glam::Vec3;
-
-/// Resident set size in bytes, from `/proc/self/statm` (pages × page size, 4 KiB here).
-fn rss_bytes() -> Result<u64> {
-    let statm = std::fs::read_to_string("/proc/self/statm").context("/proc/self/statm")?;
-    let pages: u64 = statm
-        .split_whitespace()
-        .nth(1)
-        .context("statm has no resident field")?
-        .parse()
-        .context("statm resident field")?;
-    Ok(pages * 4096)
-}
 
 #[test]
 fn animating_100_materials_for_3000_frames_holds_memory_flat() -> Result<()> {
     let Some(ctx) = gpu("memory_flat") else {
         return Ok(());
     };
-    if !std::path::Path::new("/proc/self/statm").exists() {
+    if resident_bytes().is_none() {
         println!("SKIP memory_flat: no /proc/self/statm on this system");
         return Ok(());
     }
     let (w, h) = (64, 48);
-    let mut renderer = Renderer::new(
-        &ctx,
-        RendererConfig {
-            no_hot_reload: true,
-            samples: Some(1),
-            ..Default::default()
-        },
-    )?;
-    let target = OffscreenTarget::new(&renderer, w, h)?;
-    let mut app = app();
-    app.insert_resource(ViewportSize {
-        width: w,
-        height: h,
-    });
+    let (mut renderer, target, mut app) = memory_test_setup(&ctx, w, h)?;
     let world = app.world_mut();
     let mesh = world.resource_mut::<Assets<MeshData>>().add(cube());
     let texture = world
@@ -81,11 +55,11 @@ fn animating_100_materials_for_3000_frames_holds_memory_flat() -> Result<()> {
     for n in 0..200 {
         frame(&mut app, n)?;
     }
-    let start = rss_bytes()?;
+    let start = resident_bytes().context("/proc/self/statm")?;
     for n in 200..3200 {
         frame(&mut app, n)?;
     }
-    let end = rss_bytes()?;
+    let end = resident_bytes().context("/proc/self/statm")?;
     let growth = end.saturating_sub(start);
     println!(
         "resident memory over 3,000 animated frames: {:.1} MB -> {:.1} MB, growth {:.2} MB",

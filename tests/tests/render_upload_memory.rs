@@ -8,23 +8,10 @@
 //! Without an adapter it prints one skip line and passes, unless `ENGINE_REQUIRE_GPU=1`.
 use anyhow::{Context as _, Result};
 use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
-use engine::camera::ViewportSize;
-use engine::render::{GpuAssetStats, Material, Mesh, OffscreenTarget, Renderer, RendererConfig};
+use engine::render::{GpuAssetStats, Material, Mesh};
 use engine::transform::Transform;
-use engine_tests::{app, camera_at, gpu, quad};
+use engine_tests::{camera_at, gpu, memory_test_setup, quad, resident_bytes};
 use glam::Vec3;
-
-/// Resident set size in bytes, from `/proc/self/statm` (pages × page size, 4 KiB here).
-fn rss_bytes() -> Result<u64> {
-    let statm = std::fs::read_to_string("/proc/self/statm").context("/proc/self/statm")?;
-    let pages: u64 = statm
-        .split_whitespace()
-        .nth(1)
-        .context("statm has no resident field")?
-        .parse()
-        .context("statm resident field")?;
-    Ok(pages * 4096)
-}
 
 /// A 1024×1024 texture whose texels differ from texture to texture (nothing a driver could
 /// share or leave untouched), with its mip chain.
@@ -46,25 +33,12 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
     let Some(ctx) = gpu("upload_memory") else {
         return Ok(());
     };
-    if !std::path::Path::new("/proc/self/statm").exists() {
+    if resident_bytes().is_none() {
         println!("SKIP upload_memory: no /proc/self/statm on this system");
         return Ok(());
     }
     let (w, h) = (64, 48);
-    let mut renderer = Renderer::new(
-        &ctx,
-        RendererConfig {
-            no_hot_reload: true,
-            samples: Some(1),
-            ..Default::default()
-        },
-    )?;
-    let target = OffscreenTarget::new(&renderer, w, h)?;
-    let mut app = app();
-    app.insert_resource(ViewportSize {
-        width: w,
-        height: h,
-    });
+    let (mut renderer, target, mut app) = memory_test_setup(&ctx, w, h)?;
     let mesh = app
         .world_mut()
         .resource_mut::<Assets<MeshData>>()
@@ -78,7 +52,7 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
         target.render_and_wait(&mut renderer, app.world_mut())?;
     }
     let before_gpu = renderer.gpu_assets().texture_bytes;
-    let start = rss_bytes()?;
+    let start = resident_bytes().context("/proc/self/statm")?;
 
     // Twelve textures of 1024×1024 (5.6 MB each with mips), all drawn, so all are uploaded in
     // the same frame, as a scene's are.
@@ -105,7 +79,7 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
         app.update();
         target.render_and_wait(&mut renderer, app.world_mut())?;
     }
-    let end = rss_bytes()?;
+    let end = resident_bytes().context("/proc/self/statm")?;
     let stats = *app.world().resource::<GpuAssetStats>();
     assert_eq!(
         stats.textures, count,
