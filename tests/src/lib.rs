@@ -4,7 +4,7 @@ pub mod batching;
 
 use bevy_ecs::world::World;
 use engine::app::App;
-use engine::assets::{Aabb, Assets, ColorSpace, MeshData, Submesh, TextureData, Vertex};
+use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
 use engine::camera::ViewportSize;
 use engine::camera::{Camera, CameraPlugin};
 use engine::render::{
@@ -35,107 +35,17 @@ pub fn gpu(test: &str) -> Option<GpuContext> {
 
 /// A unit cube (side 1, centred), 24 vertices, clockwise front faces as the engine expects.
 pub fn cube() -> MeshData {
-    let mut vertices = Vec::new();
-    let mut indices = Vec::new();
-    for n in [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z] {
-        let u = if n.y.abs() > 0.5 {
-            Vec3::X
-        } else {
-            Vec3::Y.cross(n)
-        };
-        let v = n.cross(u);
-        let base = vertices.len() as u32;
-        for (a, b) in [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)] {
-            vertices.push(Vertex {
-                position: (0.5 * (n + a * u + b * v)).to_array(),
-                texcoord: [(a + 1.0) / 2.0, (1.0 - b) / 2.0],
-                normal: n.to_array(),
-                tangent: u.to_array(),
-            });
-        }
-        indices.extend([base, base + 1, base + 2, base, base + 2, base + 3]);
-    }
-    mesh(vertices, indices)
+    MeshData::cuboid(Vec3::splat(0.5))
 }
 
 /// A UV sphere of radius 0.5, clockwise front faces seen from outside.
 pub fn sphere() -> MeshData {
-    let (rings, segments) = (24u32, 48u32);
-    let mut vertices = Vec::new();
-    for r in 0..=rings {
-        let theta = std::f32::consts::PI * r as f32 / rings as f32;
-        for s in 0..=segments {
-            let phi = std::f32::consts::TAU * s as f32 / segments as f32;
-            let n = Vec3::new(
-                theta.sin() * phi.cos(),
-                theta.cos(),
-                theta.sin() * phi.sin(),
-            );
-            vertices.push(Vertex {
-                position: (0.5 * n).to_array(),
-                texcoord: [s as f32 / segments as f32, r as f32 / rings as f32],
-                normal: n.to_array(),
-                tangent: Vec3::new(-phi.sin(), 0.0, phi.cos()).to_array(),
-            });
-        }
-    }
-    let mut indices = Vec::new();
-    let at = |r: u32, s: u32| r * (segments + 1) + s;
-    for r in 0..rings {
-        for s in 0..segments {
-            for tri in [
-                [at(r, s), at(r + 1, s), at(r + 1, s + 1)],
-                [at(r, s), at(r + 1, s + 1), at(r, s + 1)],
-            ] {
-                let p = tri.map(|i| Vec3::from(vertices[i as usize].position));
-                let n = (p[1] - p[0]).cross(p[2] - p[0]);
-                if n.length_squared() < 1e-12 {
-                    continue; // degenerate at the poles
-                }
-                // The engine's front faces: (p1 - p0) × (p2 - p0) points outwards.
-                if n.dot(p[0] + p[1] + p[2]) > 0.0 {
-                    indices.extend(tri);
-                } else {
-                    indices.extend([tri[0], tri[2], tri[1]]);
-                }
-            }
-        }
-    }
-    mesh(vertices, indices)
+    MeshData::uv_sphere(0.5, 24, 48)
 }
 
 /// A square of side 2 in the XY plane facing -Z (towards a camera looking down +Z).
 pub fn quad() -> MeshData {
-    let n = -Vec3::Z;
-    let (u, v) = (Vec3::X, Vec3::Y);
-    let vertices = [(-1.0, -1.0), (1.0, -1.0), (1.0, 1.0), (-1.0, 1.0)]
-        .map(|(a, b)| Vertex {
-            position: (a * u + b * v).to_array(),
-            texcoord: [(a + 1.0) / 2.0, (1.0 - b) / 2.0],
-            normal: n.to_array(),
-            tangent: u.to_array(),
-        })
-        .to_vec();
-    // Clockwise seen from -Z: (p1-p0)×(p2-p0) must point at the viewer (-Z).
-    mesh(vertices, vec![0, 2, 1, 0, 3, 2])
-}
-
-pub fn mesh(vertices: Vec<Vertex>, indices: Vec<u32>) -> MeshData {
-    let bounds = Aabb::from_positions(vertices.iter().map(|v| &v.position)).unwrap_or(Aabb {
-        min: [0.0; 3],
-        max: [0.0; 3],
-    });
-    let n = indices.len() as u32;
-    MeshData {
-        vertices,
-        indices,
-        bounds,
-        submeshes: vec![Submesh {
-            material: 0,
-            index_range: 0..n,
-        }],
-        material_names: vec![String::new()],
-    }
+    MeshData::square()
 }
 
 pub fn checker(a: [u8; 4], b: [u8; 4], cs: ColorSpace) -> TextureData {

@@ -18,6 +18,7 @@ mod mesh;
 mod normals;
 mod obj;
 mod report;
+mod shapes;
 mod t3d;
 mod tangents;
 mod texture;
