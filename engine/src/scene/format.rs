@@ -26,6 +26,10 @@ pub struct SceneFile {
     /// Many unnamed copies of a few meshes, placed at random in a spherical shell.
     #[serde(default)]
     pub scatter: Vec<ScatterDesc>,
+    /// The game's own section (enemies, weapons, rules: anything RON), which the engine skips
+    /// and the game reads from the same file. Lets one scene file hold both.
+    #[serde(default)]
+    pub game: Option<serde::de::IgnoredAny>,
 }
 
 fn default_ambient() -> [f32; 3] {
@@ -330,6 +334,14 @@ mod tests {
             Some((Some([0.8, 0.1, 0.1]), None, Some([0.0, 1.0, 0.0]))),
             "{scene:?}"
         );
+    }
+
+    #[test]
+    fn the_game_section_is_skipped_whatever_it_holds() {
+        let text =
+            "(\n  game: (enemies: [(name: \"x\", hp: 3)], rules: {\"a\": 1}),\n  entities: [],\n)";
+        let scene = SceneFile::parse(Path::new("s.ron"), text).map_err(|e| e.to_string());
+        assert!(scene.as_ref().is_ok_and(|s| s.game.is_some()), "{scene:?}");
     }
 
     #[test]

@@ -11,6 +11,7 @@
 mod components;
 mod error;
 mod format;
+mod prefab;
 mod reload;
 mod spawn;
 
@@ -21,7 +22,9 @@ pub use components::{
 pub use error::{ModelError, ReloadError, SceneError};
 pub use format::{
     CameraDesc, EntityDesc, Layer, MaterialDesc, ScatterDesc, SceneFile, SunDesc, TransformDesc,
+    line_of,
 };
+pub use prefab::Prefab;
 pub use reload::{HotReload, ReloadReport, hot_reload, reload_changed_assets};
 pub use spawn::{PreparedScene, apply_scene, prepare_scene, spawn_model, sun_direction};
 

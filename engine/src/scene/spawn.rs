@@ -26,10 +26,10 @@ use std::{
 
 /// One drawable part of an entity: a submesh (or the whole mesh) and its material.
 #[derive(Debug, Clone, Copy)]
-struct Part {
-    mesh: Mesh,
-    material: Material,
-    model: ModelPart,
+pub(super) struct Part {
+    pub(super) mesh: Mesh,
+    pub(super) material: Material,
+    pub(super) model: ModelPart,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -593,7 +593,7 @@ pub(crate) fn part_material(
 }
 
 /// The drawable parts of the loaded mesh `handle` whose slots have the MTL materials `mtl`.
-fn model_parts(
+pub(super) fn model_parts(
     world: &mut World,
     handle: Handle<MeshData>,
     mtl: &[assets::Material],
