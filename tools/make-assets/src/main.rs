@@ -10,11 +10,12 @@
 //! the files already written there. See `docs/assets.md`.
 //!
 //! Modules: `noise` (seeded PRNG and value noise), `mesh` and `shapes` (geometry), `paint`
-//! (textures), `cockpit` and `world` (the assets), `export` (OBJ/MTL/PNG writers), `check`
+//! (textures), `cockpit`, `world` and `enemy` (the assets), `export` (OBJ/MTL/PNG writers), `check`
 //! (read back with `engine::assets`), `preview` (drawn with `engine::render`).
 
 mod check;
 mod cockpit;
+mod enemy;
 mod export;
 mod mesh;
 mod noise;
@@ -92,6 +93,7 @@ fn generate(assets: &Path) -> Result<()> {
     }
     sets.push(("station", world::station()));
     sets.push(("planet", world::terrain()));
+    sets.push(("enemies", enemy::drone()));
     let mut total = 0u64;
     for (folder, set) in &sets {
         let (lo, hi) = set.mesh.bounds();

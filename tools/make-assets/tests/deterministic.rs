@@ -39,8 +39,8 @@ fn generate_into(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert_eq!(
         stdout.matches("checked with the engine's importer").count(),
-        6,
-        "every one of the six sets is read back by the engine: {stdout}"
+        7,
+        "every one of the seven sets is read back by the engine: {stdout}"
     );
     files_under(dir)
 }
@@ -57,8 +57,8 @@ fn two_runs_write_identical_bytes_and_reproduce_the_committed_assets() {
     );
     assert_eq!(
         first.len(),
-        30,
-        "six sets of five files: {:?}",
+        35,
+        "seven sets of five files: {:?}",
         first.keys()
     );
     for (path, bytes) in &first {
