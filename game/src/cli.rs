@@ -26,7 +26,8 @@ pub struct Cli {
     #[arg(long, value_name = "PATH")]
     pub screenshot: Option<PathBuf>,
     /// Scripted input: `<frame> key_down <KEY>`, `<frame> key_up <KEY>`,
-    /// `<frame> mouse_move <dx> <dy>`, one a line, `#` comments.
+    /// `<frame> mouse_move <dx> <dy>`, `<frame> mouse_down <BUTTON>`, `<frame> mouse_up
+    /// <BUTTON>` (Left, Right, Middle), one a line, `#` comments.
     #[arg(long, value_name = "FILE")]
     pub input: Option<PathBuf>,
     /// The renderer's debug view: lit, normals, texcoords, world-position, depth, diffuse,

@@ -58,7 +58,10 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
         .get_resource::<FrameStats>()
         .copied()
         .unwrap_or_default();
-    Ok(cli.stats.then(|| times.json(frames, &stats)))
+    let combat = crate::combat::round_state(app.world());
+    Ok(cli
+        .stats
+        .then(|| times.json(frames, &stats, combat.as_ref())))
 }
 
 /// The keys' requests after a frame, as the window handles them. A screenshot that cannot be

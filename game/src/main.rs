@@ -4,6 +4,7 @@
 //! [--input FILE] [--debug-view NAME] [--stats]`. Exit 0 on success, 1 with an `error:` line for
 //! a bad file or screenshot path, a missing display or GPU, 2 for usage errors (clap).
 mod cli;
+mod combat;
 mod controls;
 mod headless;
 mod panel;
@@ -46,7 +47,7 @@ fn run(cli: &cli::Cli) -> Result<()> {
         check_screenshot_path(path)?;
     }
     let mut app = build_app(cli.debug_view.unwrap_or_default());
-    scene::load_scene(app.world_mut(), &cli.scene)?;
+    scene::load_world(app.world_mut(), &cli.scene, scene::CameraPlacement::Start)?;
     let script = cli
         .input
         .as_deref()
@@ -75,6 +76,7 @@ pub fn build_app(debug_view: DebugView) -> App {
         RenderPlugin,
         scene::ScenePlugin,
         controls::ControlsPlugin,
+        combat::CombatPlugin,
     ));
     app.insert_resource(debug_view);
     app

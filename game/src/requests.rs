@@ -37,12 +37,13 @@ pub fn reload_shaders(app: &mut App, renderer: &mut Renderer) {
 /// F6: reloads the scene file in place (the camera stays). A broken file keeps the current
 /// scene and its error shows in [`SceneInfo::error`].
 pub fn reload_scene(app: &mut App, path: &Path) {
-    match scene::load_scene(app.world_mut(), path) {
+    match scene::load_world(app.world_mut(), path, scene::CameraPlacement::Keep) {
         Ok(_) => log::info!("{}: reloaded", path.display()),
         Err(e) => {
+            let e = format!("{e:#}");
             log::error!("{e}");
             if let Some(mut info) = app.world_mut().get_resource_mut::<SceneInfo>() {
-                info.error = Some(e.to_string());
+                info.error = Some(e);
             }
         }
     }

@@ -6,9 +6,13 @@
 //! 0        key_down    W
 //! 60       key_up      W
 //! 61       mouse_move  120 -8
+//! 90       mouse_down  Left
+//! 99       mouse_up    Left
 //! ```
 use bevy_ecs::world::World;
-use engine::input::{ButtonState, KeyCode, KeyboardInput, MouseMotion};
+use engine::input::{
+    ButtonState, KeyCode, KeyboardInput, MouseButton, MouseButtonInput, MouseMotion,
+};
 use glam::Vec2;
 use std::path::{Path, PathBuf};
 
@@ -21,6 +25,10 @@ pub enum ScriptAction {
     KeyUp(KeyCode),
     /// Raw mouse motion in pixels.
     MouseMove(Vec2),
+    /// A mouse button goes down.
+    MouseDown(MouseButton),
+    /// A mouse button goes up.
+    MouseUp(MouseButton),
 }
 
 /// An event and the frame (from 0) before which it is delivered.
@@ -120,6 +128,18 @@ impl InputScript {
                 ScriptAction::MouseMove(delta) => {
                     world.write_message(MouseMotion { delta });
                 }
+                ScriptAction::MouseDown(button) => {
+                    world.write_message(MouseButtonInput {
+                        button,
+                        state: ButtonState::Pressed,
+                    });
+                }
+                ScriptAction::MouseUp(button) => {
+                    world.write_message(MouseButtonInput {
+                        button,
+                        state: ButtonState::Released,
+                    });
+                }
             }
             self.next += 1;
         }
@@ -133,7 +153,8 @@ fn parse_line(line: &str) -> Result<ScriptEvent, String> {
         .parse()
         .map_err(|_| format!("`{frame}` is not a frame number (a whole number from 0)"))?;
     let (event, args) = rest.split_first().ok_or_else(|| {
-        "missing event after the frame: key_down, key_up or mouse_move".to_owned()
+        "missing event after the frame: key_down, key_up, mouse_move, mouse_down or mouse_up"
+            .to_owned()
     })?;
     let key = |args: &[&str]| -> Result<KeyCode, String> {
         match args {
@@ -141,8 +162,26 @@ fn parse_line(line: &str) -> Result<ScriptEvent, String> {
             _ => Err(format!("`{event}` takes one key name, got {}", args.len())),
         }
     };
+    let button = |args: &[&str]| -> Result<MouseButton, String> {
+        match args {
+            [name] => match name.to_ascii_lowercase().as_str() {
+                "left" => Ok(MouseButton::Left),
+                "right" => Ok(MouseButton::Right),
+                "middle" => Ok(MouseButton::Middle),
+                _ => Err(format!(
+                    "unknown mouse button `{name}`; expected Left, Right or Middle"
+                )),
+            },
+            _ => Err(format!(
+                "`{event}` takes one button (Left, Right or Middle), got {}",
+                args.len()
+            )),
+        }
+    };
     let action = match *event {
         "key_down" => ScriptAction::KeyDown(key(args)?),
+        "mouse_down" => ScriptAction::MouseDown(button(args)?),
+        "mouse_up" => ScriptAction::MouseUp(button(args)?),
         "key_up" => ScriptAction::KeyUp(key(args)?),
         "mouse_move" => match args {
             [dx, dy] => {
@@ -163,7 +202,7 @@ fn parse_line(line: &str) -> Result<ScriptEvent, String> {
         },
         other => {
             return Err(format!(
-                "unknown event `{other}`; expected key_down, key_up or mouse_move"
+                "unknown event `{other}`; expected key_down, key_up, mouse_move, mouse_down or mouse_up"
             ));
         }
     };
@@ -181,7 +220,7 @@ mod tests {
     #[test]
     fn events_parse_with_comments_and_sort_by_frame() {
         let script = parse(
-            "# a flight\n10 key_up W\n0 key_down KeyW # Key prefix accepted\n\n5 mouse_move 3 -2.5\n",
+            "# a flight\n10 key_up W\n0 key_down KeyW # Key prefix accepted\n\n5 mouse_move 3 -2.5\n12 mouse_down Left\n13 mouse_up right\n",
         );
         let events = script
             .map(|s| s.events().to_vec())
@@ -200,6 +239,14 @@ mod tests {
                 ScriptEvent {
                     frame: 10,
                     action: ScriptAction::KeyUp(KeyCode::W)
+                },
+                ScriptEvent {
+                    frame: 12,
+                    action: ScriptAction::MouseDown(MouseButton::Left)
+                },
+                ScriptEvent {
+                    frame: 13,
+                    action: ScriptAction::MouseUp(MouseButton::Right)
                 },
             ])
         );
@@ -224,6 +271,11 @@ mod tests {
             ),
             ("-1 key_down W\n", "fly.txt:1: `-1` is not a frame number"),
             ("7\n", "fly.txt:1: missing event"),
+            (
+                "2 mouse_down Thumb\n",
+                "fly.txt:1: unknown mouse button `Thumb`",
+            ),
+            ("2 mouse_up\n", "fly.txt:1: `mouse_up` takes one button"),
         ];
         for (text, want) in cases {
             let got = parse(text).map(|_| ()).map_err(|e| e.to_string());

@@ -1,4 +1,5 @@
 //! Frame timing and the `--stats` JSON line.
+use crate::combat::CombatState;
 use engine::render::FrameStats;
 use std::time::Duration;
 
@@ -33,11 +34,17 @@ impl FrameTimes {
         sorted[rank - 1]
     }
 
-    /// The one-line JSON `--stats` prints.
-    pub fn json(&self, frames: u64, stats: &FrameStats) -> String {
+    /// The one-line JSON `--stats` prints. `combat` is the round's state when the scene has a
+    /// `game:` section: `kills` and `shots` count 0 and `hull` is `null` without one.
+    pub fn json(&self, frames: u64, stats: &FrameStats, combat: Option<&CombatState>) -> String {
+        let (kills, shots) = combat.map_or((0, 0), |c| (c.kills, c.shots));
+        let hull = combat.map_or_else(
+            || "null".to_owned(),
+            |c| round3(f64::from(c.hull)).to_string(),
+        );
         // Written by hand to keep the documented key order.
         format!(
-            "{{\"frames\":{frames},\"draw_calls\":{},\"instances\":{},\"triangles\":{},\"mean_frame_ms\":{},\"p95_frame_ms\":{}}}",
+            "{{\"frames\":{frames},\"draw_calls\":{},\"instances\":{},\"triangles\":{},\"mean_frame_ms\":{},\"p95_frame_ms\":{},\"kills\":{kills},\"shots\":{shots},\"hull\":{hull}}}",
             stats.draw_calls,
             stats.instances,
             stats.triangles,
@@ -66,7 +73,7 @@ mod tests {
             (t.p95_ms() - 95.0).abs() < 1e-9,
             "nearest rank: the 95th of 100"
         );
-        let json = t.json(100, &FrameStats::default());
+        let json = t.json(100, &FrameStats::default(), None);
         let v: serde_json::Value = serde_json::from_str(&json).unwrap_or_default();
         for key in [
             "frames",
@@ -75,8 +82,25 @@ mod tests {
             "triangles",
             "mean_frame_ms",
             "p95_frame_ms",
+            "kills",
+            "shots",
+            "hull",
         ] {
             assert!(v.get(key).is_some(), "{key} in {json}");
         }
+        assert!(v["hull"].is_null(), "no round: {json}");
+        let round = CombatState {
+            kills: 2,
+            shots: 9,
+            hull: 62.5,
+            ..CombatState::default()
+        };
+        let json = t.json(100, &FrameStats::default(), Some(&round));
+        let v: serde_json::Value = serde_json::from_str(&json).unwrap_or_default();
+        assert_eq!(
+            (v["kills"].as_u64(), v["shots"].as_u64(), v["hull"].as_f64()),
+            (Some(2), Some(9), Some(62.5)),
+            "{json}"
+        );
     }
 }

@@ -28,6 +28,7 @@ pub fn run(cli: &Cli, app: App, script: Option<InputScript>) -> Result<Option<St
         times: FrameTimes::default(),
         exit_error: None,
         stats: FrameStats::default(),
+        combat: None,
         focused: false,
     };
     let settings = WindowSettings {
@@ -44,7 +45,10 @@ pub fn run(cli: &Cli, app: App, script: Option<InputScript>) -> Result<Option<St
     if let Some(e) = game.exit_error {
         return Err(e);
     }
-    Ok(cli.stats.then(|| game.times.json(game.frame, &game.stats)))
+    Ok(cli.stats.then(|| {
+        game.times
+            .json(game.frame, &game.stats, game.combat.as_ref())
+    }))
 }
 
 struct Overlay {
@@ -80,6 +84,8 @@ struct Game {
     exit_error: Option<anyhow::Error>,
     /// The last frame's statistics, for `--stats`.
     stats: FrameStats,
+    /// The round's state after the last frame, for `--stats`.
+    combat: Option<crate::combat::CombatState>,
     /// The window has the keyboard focus (from `Focused` events).
     focused: bool,
 }
@@ -356,6 +362,7 @@ impl WindowHooks for Game {
         if let Some(stats) = app.world().get_resource::<FrameStats>() {
             self.stats = *stats;
         }
+        self.combat = crate::combat::round_state(app.world());
         requests::sync_shader_status(app.world_mut(), cx.renderer.shader_errors());
         let done = self.frames.is_some_and(|n| self.frame >= n);
         self.take_requests(app, cx);

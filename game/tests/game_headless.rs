@@ -402,3 +402,95 @@ fn stats_prints_one_json_line_and_the_stress_scene_is_culled_and_batched() {
         assert!(v[key].is_number(), "{key} in {v}");
     }
 }
+
+/// Runs `combat.ron` headless with the firing script for `frames` frames; returns the last
+/// frame and the `--stats` line, or `None` without an adapter.
+fn combat_run(name: &str, frames: u32) -> Option<(RgbaImage, serde_json::Value)> {
+    let dir = std::env::temp_dir().join(format!("game-e2e-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let out = dir.join(format!("{name}.png"));
+    let frames = frames.to_string();
+    let script = fixture("combat_fire.txt");
+    let args = [
+        "--headless",
+        "--size",
+        SIZE,
+        "--scene",
+        "assets/scenes/combat.ron",
+        "--input",
+        script.to_str().unwrap(),
+        "--frames",
+        &frames,
+        "--stats",
+        "--screenshot",
+        out.to_str().unwrap(),
+    ];
+    let run = game(&args);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    if !run.status.success() && stderr.contains("no GPU adapter") {
+        if std::env::var("ENGINE_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+            panic!("ENGINE_REQUIRE_GPU=1 but the game found no adapter: {stderr}");
+        }
+        eprintln!("skipped {name}: no GPU adapter");
+        return None;
+    }
+    assert!(
+        run.status.success(),
+        "{name}: game {args:?} failed: {stderr}"
+    );
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let line = stdout.lines().last().unwrap_or_default();
+    let stats: serde_json::Value =
+        serde_json::from_str(line).unwrap_or_else(|e| panic!("{name}: `{line}` is not JSON: {e}"));
+    Some((image::open(&out).unwrap().to_rgba8(), stats))
+}
+
+#[test]
+fn combat_a_scripted_volley_destroys_the_drone_ahead_the_same_way_every_run() {
+    // The script holds the trigger from frame 5; the drone waits 100 units ahead. The first
+    // volley of two 25-point bolts at 320 units/s reaches it in about 19 frames.
+    let Some((_, before)) = combat_run("combat-12", 12) else {
+        return;
+    };
+    assert_eq!(
+        before["kills"], 0,
+        "the bolts are still in flight: {before}"
+    );
+    assert_eq!(
+        before["shots"], 2,
+        "one volley of two guns by frame 12: {before}"
+    );
+    let Some((first, stats)) = combat_run("combat-a", 40) else {
+        return;
+    };
+    let Some((second, again)) = combat_run("combat-b", 40) else {
+        return;
+    };
+    assert_eq!(stats["kills"], 1, "{stats}");
+    assert_eq!(stats["hull"], 100.0, "nothing hit the player yet: {stats}");
+    assert!(stats["shots"].as_u64().is_some_and(|s| s >= 4), "{stats}");
+    for key in [
+        "kills",
+        "shots",
+        "hull",
+        "instances",
+        "triangles",
+        "draw_calls",
+    ] {
+        assert_eq!(stats[key], again[key], "{key}: {stats} vs {again}");
+    }
+    assert!(
+        first.as_raw() == second.as_raw(),
+        "the same script renders identically twice"
+    );
+    // The explosion glows where the drone was: bright warm pixels near the centre.
+    let (w, h) = first.dimensions();
+    let hot = (h / 3..2 * h / 3)
+        .flat_map(|y| (w / 3..2 * w / 3).map(move |x| (x, y)))
+        .filter(|&(x, y)| {
+            let p = first.get_pixel(x, y).0;
+            p[0] > 200 && p[1] > 90 && p[2] < 160
+        })
+        .count();
+    assert!(hot > 10, "a fireball at the centre: {hot} hot pixels");
+}
