@@ -14,6 +14,8 @@ pub const CONTROLS: &[(&str, &str)] = &[
     ("Q / E", "down / up"),
     ("mouse", "look (raw deltas, pitch clamped)"),
     ("Shift", "fly faster"),
+    ("left mouse / Space", "fire (combat scenes)"),
+    ("R", "restart the round (combat scenes)"),
     (
         "Esc / Tab",
         "release the cursor to use the panel (Tab or a click grabs it again)",
