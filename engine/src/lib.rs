@@ -4,6 +4,7 @@ pub mod assets;
 pub mod camera;
 pub mod collision;
 pub mod flight;
+pub mod hud;
 pub mod input;
 pub mod render;
 pub mod scene;
@@ -16,6 +17,7 @@ pub mod prelude {
     pub use crate::app::{App, Plugin, PostUpdate, PreUpdate, Render, Startup, Time, Update};
     pub use crate::camera::{Camera, CameraPlugin, CameraView};
     pub use crate::collision::{Collider, Collision, CollisionLayers, CollisionPlugin};
+    pub use crate::hud::{Hud, HudPlugin};
     pub use crate::input::{ButtonInput, InputPlugin, KeyCode, MouseButton};
     pub use crate::transform::{GlobalTransform, Transform, TransformPlugin};
 }
