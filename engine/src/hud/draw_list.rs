@@ -118,7 +118,7 @@ impl Hud {
     /// pixels so glyphs stay crisp). `pixel_height` is the glyph cell height: the font's 7
     /// pixels are scaled by `pixel_height / 7` rounded to a whole number (at least 1). Glyphs
     /// are 1 font pixel apart, lines 8 font pixels apart; `'\n'` starts a new line; characters
-    /// outside ASCII 32..=126 draw as `'?'`. Each row of lit font pixels becomes one quad.
+    /// outside ASCII 32..=126 draw as `'?'`. Each run of lit font pixels in a row is one quad.
     /// Returns the drawn size, [`Self::text_size`].
     pub fn text(&mut self, at: Vec2, pixel_height: f32, text: &str, color: Vec4) -> Vec2 {
         let size = Self::text_size(pixel_height, text);

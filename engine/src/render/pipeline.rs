@@ -168,8 +168,14 @@ pub fn sample_count_for(adapter: &wgpu::Adapter, format: wgpu::TextureFormat) ->
     }
 }
 
-/// The shaders the engine ships, as `(file name, embedded copy)`.
-pub const SHADERS: &[(&str, &str)] = &[("phong.wgsl", include_str!("../../../shaders/phong.wgsl"))];
+/// The shaders the engine ships, as `(file name, embedded copy)`; the Phong shader first.
+pub const SHADERS: &[(&str, &str)] = &[
+    ("phong.wgsl", include_str!("../../../shaders/phong.wgsl")),
+    HUD_SHADER,
+];
+
+/// The HUD pass's shader (embedded only, no hot reload).
+pub const HUD_SHADER: (&str, &str) = ("hud.wgsl", include_str!("../../../shaders/hud.wgsl"));
 
 /// How often [`Pipelines::poll_changes`] looks at the files' modification times.
 pub const RELOAD_POLL_INTERVAL: Duration = Duration::from_millis(250);
@@ -439,7 +445,7 @@ fn display_name(dir: Option<&Path>, file: &str) -> String {
 
 /// Creates a shader module inside a validation error scope and turns compilation messages into
 /// a [`ShaderError`] with line and column.
-fn create_module(
+pub(crate) fn create_module(
     device: &wgpu::Device,
     name: &str,
     source: &str,

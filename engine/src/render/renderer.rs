@@ -1,7 +1,7 @@
 //! The frame: extract (done by [`extract_render_batches`](super::extract_render_batches) in the
 //! `Render` schedule) -> prepare (uploads, material constants, grow-only instance buffer) ->
-//! encode (world pass, cockpit pass) into a `&TextureView` the caller hands in, window and
-//! offscreen alike.
+//! encode (world pass, cockpit pass, HUD pass) into a `&TextureView` the caller hands in,
+//! window and offscreen alike.
 //!
 //! GPU copies of assets are live: meshes and textures are keyed by handle and
 //! [`Assets::generation`], so a replaced asset is uploaded again (the old copy dropped) the next
@@ -25,6 +25,7 @@ use super::resources::{
 };
 use super::texture::GpuTexture;
 use crate::assets::{Assets, Handle, MeshData, TextureData};
+use crate::hud::Hud;
 use bevy_ecs::world::World;
 use std::collections::{HashMap, HashSet};
 use std::path::PathBuf;
@@ -139,6 +140,8 @@ pub struct Renderer {
     targets: Option<FrameTargets>,
     reported_generation: u64,
     reported_errors: usize,
+    /// Draws the [`Hud`] resource over the frame.
+    hud: passes::hud::HudPass,
 }
 
 impl MaterialSlots {
@@ -241,6 +244,7 @@ impl Renderer {
             targets: None,
             reported_generation: 0,
             reported_errors: usize::MAX,
+            hud: passes::hud::HudPass::new(device),
         })
     }
 
@@ -264,6 +268,11 @@ impl Renderer {
     /// The instance buffer's capacity, in instances (it only grows).
     pub fn instance_capacity(&self) -> u64 {
         self.instance_capacity
+    }
+
+    /// The HUD vertex buffer's capacity, in vertices (it only grows; 0 before the first HUD).
+    pub fn hud_vertex_capacity(&self) -> u64 {
+        self.hud.vertex_capacity()
     }
 
     /// What this renderer holds on the GPU for the scene's assets now (also written to the
@@ -389,7 +398,8 @@ impl Renderer {
     }
 
     /// Prepares this frame (see [`Self::prepare`]) and records it into `encoder`, drawing into
-    /// `target`: the world pass, then the cockpit pass. The caller submits the encoder (and may
+    /// `target`: the world pass, the cockpit pass, then the [`Hud`] (if the resource exists and
+    /// has elements) straight into `target.view`. The caller submits the encoder (and may
     /// record an overlay into the same encoder first, e.g. egui into the surface's linear
     /// view); that submit also carries out the prepared writes. Writes [`FrameStats`],
     /// [`GpuAssetStats`] and [`ShaderStatus`].
@@ -398,7 +408,7 @@ impl Renderer {
     /// [`extract_render_batches`](super::extract_render_batches)), [`Assets<MeshData>`],
     /// [`Assets<TextureData>`] (and releases the CPU data of what it uploads, see
     /// [`RetainCpuData`]), [`DirectionalLight`], [`AmbientLight`], [`ClearColor`],
-    /// [`DebugView`]; every [`SWEEP_INTERVAL`] frames at most, the `Mesh` and `Material` of
+    /// [`DebugView`], [`Hud`]; every [`SWEEP_INTERVAL`] frames at most, the `Mesh` and `Material` of
     /// every entity, to free what none uses.
     pub fn render(
         &mut self,
@@ -521,6 +531,11 @@ impl Renderer {
             passes::world::record(encoder, color, &targets.depth, clear, inputs, &world_items);
         draw_calls +=
             passes::cockpit::record(encoder, color, &targets.depth, inputs, &cockpit_items);
+        if let Some(hud) = world.get_resource::<Hud>() {
+            let size = [target.width, target.height];
+            self.hud
+                .record(&self.ctx, encoder, target.view, target.format, size, hud);
+        }
         let encode = encode_start.elapsed();
 
         if let Some(mut stats) = world.get_resource_mut::<FrameStats>() {

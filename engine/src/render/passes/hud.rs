@@ -1,0 +1,264 @@
+//! The HUD pass: draws the [`Hud`]'s triangles over the finished frame, straight into the
+//! resolved single-sample target (colour loaded, no depth), alpha-blended. Drawn after the
+//! cockpit pass, so the HUD covers the world and the cockpit.
+//!
+//! Owns its pipeline (one per target format, built on first use from the embedded
+//! `shaders/hud.wgsl`), the target-size uniform and a grow-only vertex buffer. An empty HUD
+//! records nothing: no pass, no buffer bound.
+use crate::hud::{Hud, HudVertex};
+use crate::render::context::GpuContext;
+use crate::render::pipeline::{HUD_SHADER, create_module};
+use std::collections::HashMap;
+
+/// Bind group 0 of the HUD shader. Same field order as `HudFrame` in `shaders/hud.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct HudUniform {
+    /// xy: the target's width and height in pixels; zw: 0 (padding to 16 bytes).
+    pub target_size: [f32; 4],
+}
+
+const _: () = assert!(size_of::<HudUniform>() == 16);
+
+/// Vertex attributes of [`HudVertex`]: position at 0, colour at 1.
+pub const HUD_VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 2] =
+    wgpu::vertex_attr_array![0 => Float32x2, 1 => Float32x4];
+
+/// Fewest vertices the vertex buffer is made for (it grows in powers of two).
+const MIN_VERTEX_CAPACITY: u64 = 1024;
+
+/// The HUD's GPU side: shader, pipelines, uniform and vertex buffer. Lives in the renderer.
+#[derive(Debug)]
+pub struct HudPass {
+    /// `None` when the embedded shader failed to compile (logged once; the HUD is not drawn).
+    module: Option<wgpu::ShaderModule>,
+    layout: wgpu::PipelineLayout,
+    uniform: wgpu::Buffer,
+    bind_group: wgpu::BindGroup,
+    /// Per target format; `None` where building failed (logged once, not retried).
+    pipelines: HashMap<wgpu::TextureFormat, Option<wgpu::RenderPipeline>>,
+    vertex_buffer: Option<wgpu::Buffer>,
+    /// Vertices the vertex buffer holds.
+    vertex_capacity: u64,
+}
+
+impl HudPass {
+    /// Creates the shader module, the layouts and the uniform.
+    pub fn new(device: &wgpu::Device) -> Self {
+        let (file, source) = HUD_SHADER;
+        let module = match create_module(device, &format!("<embedded>/{file}"), source) {
+            Ok(m) => Some(m),
+            Err(e) => {
+                log::error!("{e}; the HUD is not drawn");
+                None
+            }
+        };
+        let bind_group_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("hud bind group layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(size_of::<HudUniform>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("hud pipeline layout"),
+            bind_group_layouts: &[Some(&bind_group_layout)],
+            immediate_size: 0,
+        });
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("hud uniform"),
+            size: size_of::<HudUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("hud bind group"),
+            layout: &bind_group_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            }],
+        });
+        Self {
+            module,
+            layout,
+            uniform,
+            bind_group,
+            pipelines: HashMap::new(),
+            vertex_buffer: None,
+            vertex_capacity: 0,
+        }
+    }
+
+    /// The vertex buffer's capacity, in vertices (it only grows; 0 before the first HUD).
+    pub fn vertex_capacity(&self) -> u64 {
+        self.vertex_capacity
+    }
+
+    /// Writes `hud`'s vertices and the target size (queued on the context's queue, so they
+    /// reach the GPU with the caller's next submit) and records the HUD pass into `encoder`,
+    /// drawing into `view` (`format`, `size` = width and height in pixels). Records nothing
+    /// when `hud` is empty. Returns the draw calls (0 or 1).
+    pub fn record(
+        &mut self,
+        ctx: &GpuContext,
+        encoder: &mut wgpu::CommandEncoder,
+        view: &wgpu::TextureView,
+        format: wgpu::TextureFormat,
+        size: [u32; 2],
+        hud: &Hud,
+    ) -> u32 {
+        let vertices = hud.vertices();
+        if vertices.is_empty() {
+            return 0;
+        }
+        let device = &ctx.device;
+        // A HUD larger than the device's biggest buffer draws what fits, whole triangles.
+        let stride = size_of::<HudVertex>() as u64;
+        let fits = (device.limits().max_buffer_size / stride).min(u64::from(u32::MAX)) / 3 * 3;
+        let count = (vertices.len() as u64).min(fits);
+        if count < vertices.len() as u64 {
+            log::warn!(
+                "HUD of {} vertices is larger than the device allows; drawing {count}",
+                vertices.len()
+            );
+        }
+        if count == 0 {
+            return 0;
+        }
+        if !self.ensure_pipeline(device, format) {
+            return 0;
+        }
+        if count > self.vertex_capacity {
+            let capacity = count.next_power_of_two().max(MIN_VERTEX_CAPACITY).min(fits);
+            self.vertex_buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("hud vertex buffer"),
+                size: capacity * stride,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+            self.vertex_capacity = capacity;
+        }
+        let (Some(buffer), Some(Some(pipeline))) =
+            (&self.vertex_buffer, self.pipelines.get(&format))
+        else {
+            return 0;
+        };
+        let bytes: &[u8] = bytemuck::cast_slice(&vertices[..count as usize]);
+        ctx.queue.write_buffer(buffer, 0, bytes);
+        let uniform = HudUniform {
+            target_size: [size[0] as f32, size[1] as f32, 0.0, 0.0],
+        };
+        ctx.queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("hud pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        pass.set_vertex_buffer(0, buffer.slice(..bytes.len() as u64));
+        pass.draw(0..count as u32, 0..1);
+        1
+    }
+
+    /// Builds the pipeline for `format` on first use; `false` if that failed (now or before).
+    fn ensure_pipeline(&mut self, device: &wgpu::Device, format: wgpu::TextureFormat) -> bool {
+        let Some(module) = self.module.as_ref() else {
+            return false;
+        };
+        let layout = &self.layout;
+        self.pipelines
+            .entry(format)
+            .or_insert_with(|| match build_pipeline(device, layout, module, format) {
+                Ok(p) => Some(p),
+                Err(e) => {
+                    log::error!("{e}; the HUD is not drawn into {format:?} targets");
+                    None
+                }
+            })
+            .is_some()
+    }
+}
+
+/// Straight-alpha blending: colour `src × a + dst × (1 − a)`; alpha `a + dst × (1 − a)`, so an
+/// opaque target stays opaque.
+pub const HUD_BLEND: wgpu::BlendState = wgpu::BlendState {
+    color: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::SrcAlpha,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+    alpha: wgpu::BlendComponent {
+        src_factor: wgpu::BlendFactor::One,
+        dst_factor: wgpu::BlendFactor::OneMinusSrcAlpha,
+        operation: wgpu::BlendOperation::Add,
+    },
+};
+
+fn build_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    format: wgpu::TextureFormat,
+) -> Result<wgpu::RenderPipeline, String> {
+    let label = format!("hud pipeline ({format:?})");
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(&label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<HudVertex>() as wgpu::BufferAddress,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &HUD_VERTEX_ATTRIBUTES,
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            // Rings, lines and text come in either winding.
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: Some(HUD_BLEND),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    match pollster::block_on(scope.pop()) {
+        Some(e) => Err(format!("{label}: {e}")),
+        None => Ok(pipeline),
+    }
+}
