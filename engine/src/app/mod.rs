@@ -7,7 +7,7 @@
 //! | step | schedule | what runs there |
 //! |---|---|---|
 //! | once, before the first frame | [`Startup`] | scene set-up, spawning |
-//! | 1 | [`PreUpdate`] | [`FrameSystems::Time`] (the [`Time`] resource advances), [`FrameSystems::Messages`] (message buffers swap), [`FrameSystems::Input`] (input messages become [`ButtonInput`](crate::input::ButtonInput) state) |
+//! | 1 | [`PreUpdate`] | [`FrameSystems::Time`] (the [`Time`] resource advances), [`FrameSystems::Messages`] (message buffers swap), [`FrameSystems::Input`] (input messages become [`ButtonInput`](crate::input::ButtonInput) state); with the [`HudPlugin`](crate::hud::HudPlugin), [`HudSystems::Clear`](crate::hud::HudSystems) (the [`Hud`](crate::hud::Hud) empties) |
 //! | 2 | [`Update`] | game logic: flight, gameplay, anything that moves a [`Transform`](crate::transform::Transform) or changes a [`Material`](crate::render::Material) |
 //! | 3 | [`PostUpdate`] | [`TransformSystems::Propagate`](crate::transform::TransformSystems) (world matrices), then [`CameraSystems::UpdateViews`](crate::camera::CameraSystems) (view and projection matrices) and, with the [`CollisionPlugin`](crate::collision::CollisionPlugin), [`CollisionSystems::Detect`](crate::collision::CollisionSystems) (each collider swept from its last position; `Collision` messages, read in the next frame's `Update`) |
 //! | 4 | [`Render`] | [`RenderSystems::Extract`](crate::render::RenderSystems): frustum culling and batching of what PostUpdate settled into [`RenderBatches`](crate::render::RenderBatches) — CPU only, no GPU call |
@@ -24,7 +24,8 @@
 //! calls [`Renderer::render`](crate::render::Renderer::render) with the world and a target:
 //! it uploads what the batches need ([`Renderer::prepare`](crate::render::Renderer::prepare):
 //! meshes and textures by handle and generation, every batch's material constants, the
-//! instances), records the world pass and the cockpit pass,
+//! instances), records the world pass, the cockpit pass and the HUD pass (the
+//! [`Hud`](crate::hud::Hud) game systems filled in `Update`/`PostUpdate`),
 //! writes [`FrameStats`](crate::render::FrameStats) and
 //! [`GpuAssetStats`](crate::render::GpuAssetStats), and frees GPU copies no entity uses any
 //! more. The caller may record an overlay (egui) into the same encoder, then submits. A frame
