@@ -20,6 +20,7 @@ use engine::{
     app::{App, Time},
     camera::CameraPlugin,
     flight::FlightPlugin,
+    hud::HudPlugin,
     input::InputPlugin,
     render::{DebugView, RenderPlugin},
     transform::TransformPlugin,
@@ -74,10 +75,10 @@ pub fn build_app(debug_view: DebugView) -> App {
         TransformPlugin,
         CameraPlugin,
         RenderPlugin,
+        HudPlugin,
         scene::ScenePlugin,
-        controls::ControlsPlugin,
-        combat::CombatPlugin,
     ));
+    app.add_plugins((controls::ControlsPlugin, combat::CombatPlugin));
     app.insert_resource(debug_view);
     app
 }
