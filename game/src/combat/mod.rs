@@ -411,7 +411,8 @@ pub fn start_round(world: &mut World, place_camera: bool) {
             let muzzle = Vec3::from(gun.offset);
             let flash = world
                 .spawn((
-                    Transform::from_translation(muzzle).with_scale(Vec3::splat(0.22)),
+                    Transform::from_translation(muzzle + Vec3::Z * 0.15)
+                        .with_scale(Vec3::new(0.1, 0.1, 0.25)),
                     Mesh::new(meshes.sphere),
                     glow_material(color * 2.0),
                     Visibility::Hidden,
