@@ -11,8 +11,8 @@ use engine::app::App;
 use engine::assets::{Assets, MeshData};
 use engine::hud::{Hud, HudPlugin, font};
 use engine::render::{
-    ClearColor, GpuContext, Material, Mesh, OffscreenTarget, Renderer, RendererConfig,
-    capture_app_frame, capture_world,
+    CAPTURE_FORMAT, ClearColor, GpuContext, Material, Mesh, OffscreenTarget, RenderTarget,
+    Renderer, RendererConfig, capture_app_frame, capture_world, read_back_rgba8,
 };
 use engine::transform::Transform;
 use engine_tests::{app, camera_at, cube, gpu};
@@ -322,6 +322,96 @@ fn the_hud_vertex_buffer_stays_put_over_thousands_of_frames_of_changing_text() -
         grown <= 1,
         "the HUD vertex buffer was recreated {grown} times"
     );
+    assert_eq!(ctx.uncaptured_error_count(), 0, "no validation errors");
+    Ok(())
+}
+
+/// Renders `app`'s last extracted frame into a new `w × h` texture of `format` and reads it
+/// back (four bytes a pixel in the format's own channel order).
+fn render_into(
+    r: &mut Renderer,
+    app: &mut App,
+    format: wgpu::TextureFormat,
+    (w, h): (u32, u32),
+) -> Result<Vec<u8>> {
+    let ctx = r.context().clone();
+    let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+        label: Some("hud test target"),
+        size: wgpu::Extent3d {
+            width: w,
+            height: h,
+            depth_or_array_layers: 1,
+        },
+        mip_level_count: 1,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format,
+        usage: wgpu::TextureUsages::RENDER_ATTACHMENT | wgpu::TextureUsages::COPY_SRC,
+        view_formats: &[],
+    });
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        label: Some("hud test target view"),
+        ..Default::default()
+    });
+    let mut encoder = ctx
+        .device
+        .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+            label: Some("hud test encoder"),
+        });
+    let target = RenderTarget {
+        view: &view,
+        format,
+        width: w,
+        height: h,
+    };
+    r.render(app.world_mut(), &target, &mut encoder)?;
+    Ok(read_back_rgba8(&ctx, encoder, &texture, w, h)?)
+}
+
+#[test]
+fn the_hud_is_drawn_into_each_target_format_and_scales_with_its_size() -> Result<()> {
+    let Some(ctx) = gpu("the_hud_is_drawn_into_each_target_format_and_scales_with_its_size") else {
+        return Ok(());
+    };
+    let mut r = renderer(&ctx)?;
+    let mut app = app();
+    app.insert_resource(ClearColor(Vec4::new(0.0, 0.0, 0.0, 1.0)));
+    app.add_plugins(HudPlugin);
+    let grey = Vec4::new(0.5, 0.25, 1.0, 1.0);
+    app.add_systems(
+        engine::app::Update,
+        move |mut hud: bevy_ecs::prelude::ResMut<Hud>| {
+            hud.rect(Vec2::new(4.0, 2.0), Vec2::new(2.0, 1.0), grey);
+        },
+    );
+    app.update();
+    let pixel = |bytes: &[u8], w: u32, x: u32, y: u32| -> [u8; 3] {
+        let i = ((y * w + x) * 4) as usize;
+        [bytes[i], bytes[i + 1], bytes[i + 2]]
+    };
+    // Linear target: the colour is written as it is; sRGB target: encoded.
+    for (format, expected) in [
+        (wgpu::TextureFormat::Rgba8Unorm, [128, 64, 255]),
+        (CAPTURE_FORMAT, encoded(grey)),
+    ] {
+        for (w, h) in [(64u32, 16u32), (128, 48)] {
+            let bytes = render_into(&mut r, &mut app, format, (w, h))?;
+            let lit: Vec<(u32, u32)> = (0..h)
+                .flat_map(|y| (0..w).map(move |x| (x, y)))
+                .filter(|&(x, y)| pixel(&bytes, w, x, y) != [0, 0, 0])
+                .collect();
+            ensure!(
+                lit == [(4, 2), (5, 2)],
+                "{format:?} {w}x{h}: lit pixels {lit:?}, expected (4, 2) and (5, 2)"
+            );
+            let got = pixel(&bytes, w, 4, 2);
+            let d = (0..3)
+                .map(|c| got[c].abs_diff(expected[c]))
+                .max()
+                .unwrap_or(0);
+            ensure!(d <= TOLERANCE, "{format:?}: {got:?}, expected {expected:?}");
+        }
+    }
     assert_eq!(ctx.uncaptured_error_count(), 0, "no validation errors");
     Ok(())
 }
