@@ -32,7 +32,9 @@ const MAX_TEXT_SCALE: f32 = 512.0;
 ///
 /// Colours are linear RGBA with straight (not premultiplied) alpha, blended over the frame as
 /// `src.rgb × src.a + dst.rgb × (1 − src.a)` in linear space (an sRGB target encodes the result).
-/// Elements are drawn in the order they were added: later ones cover earlier ones.
+/// Elements are drawn in the order they were added: later ones cover earlier ones. Edges are
+/// not anti-aliased: the HUD is drawn single-sampled, so a pixel is covered when its centre is
+/// inside an element, and whole-pixel rectangles and text land exactly on their pixels.
 ///
 /// **Written by** game systems in `Update`/`PostUpdate`, after
 /// [`HudSystems::Clear`](super::HudSystems::Clear) emptied it in `PreUpdate`
