@@ -408,8 +408,8 @@ impl Renderer {
     /// [`extract_render_batches`](super::extract_render_batches)), [`Assets<MeshData>`],
     /// [`Assets<TextureData>`] (and releases the CPU data of what it uploads, see
     /// [`RetainCpuData`]), [`DirectionalLight`], [`AmbientLight`], [`ClearColor`],
-    /// [`DebugView`], [`Hud`]; every [`SWEEP_INTERVAL`] frames at most, the `Mesh` and `Material` of
-    /// every entity, to free what none uses.
+    /// [`DebugView`], [`Hud`]; every [`SWEEP_INTERVAL`] frames at most, the `Mesh` and
+    /// `Material` of every entity, to free what none uses.
     pub fn render(
         &mut self,
         world: &mut World,
