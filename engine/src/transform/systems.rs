@@ -176,8 +176,9 @@ pub fn propagate_transforms(
         .filter_map(|&(top, _)| nodes.get(top).ok())
         .map(|(_, _, children, _)| children.map_or(0, |c| c.len()))
         .sum();
+    let in_hierarchy = parents.count();
     if first_level >= LINEAR_MIN_CHILDREN
-        && first_level.saturating_mul(LINEAR_MIN_SHARE) >= parents.count()
+        && first_level.saturating_mul(LINEAR_MIN_SHARE) >= in_hierarchy
     {
         // Many children to recompute: compute the tops, then sweep every child entity in
         // storage order (linear, cache friendly) instead of looking each one up.
@@ -202,10 +203,42 @@ pub fn propagate_transforms(
     state.tops = tops;
 
     // 4. Depth-first below what is left, without recursion; many subtrees are shared out
-    //    over worker threads.
+    //    over worker threads. A few large subtrees (a narrow top: one moved root above
+    //    thousands of entities) are first opened level by level on this thread until their
+    //    children can be cut into enough slices to share out.
     let nodes = queries.p1();
     let helpers = pool.thread_num().saturating_sub(1);
-    if work.len() >= PARALLEL_MIN_SUBTREES && helpers > 0 {
+    let mut stack = Vec::new();
+    if !work.is_empty()
+        && work.len() < PARALLEL_MIN_SUBTREES
+        && helpers > 0
+        && in_hierarchy >= NARROW_MIN_CHILDREN
+    {
+        let slices = open_narrow_top(&nodes, &work, &mut stack);
+        let next_chunk = AtomicUsize::new(0);
+        let (slices, nodes, next_chunk) = (&slices, &nodes, &next_chunk);
+        let worker = move || {
+            let mut stack = Vec::new();
+            loop {
+                let start = next_chunk.fetch_add(1, Ordering::Relaxed);
+                let Some(&(children, parent_world, parent)) = slices.get(start) else {
+                    break;
+                };
+                // SAFETY: the slices are disjoint ranges of the children of already written
+                // parents, and the walk below each child follows verified parent links only,
+                // so every GlobalTransform below is borrowed mutably by one worker, once.
+                unsafe { walk_below(nodes, children, parent_world, parent, &mut stack) };
+            }
+        };
+        if !slices.is_empty() {
+            pool.scope(|scope| {
+                for _ in 0..helpers {
+                    scope.spawn(async move { worker() });
+                }
+                worker();
+            });
+        }
+    } else if work.len() >= PARALLEL_MIN_SUBTREES && helpers > 0 {
         let next_chunk = AtomicUsize::new(0);
         let (work, nodes, next_chunk) = (&work, &nodes, &next_chunk);
         let worker = move || {
@@ -233,7 +266,6 @@ pub fn propagate_transforms(
             worker();
         });
     } else {
-        let mut stack = Vec::new();
         for &item in &work {
             // SAFETY: as above; here a single thread visits the disjoint subtrees in turn.
             unsafe { propagate_subtree(&nodes, item, &mut stack) };
@@ -486,6 +518,130 @@ unsafe fn propagate_subtree<'q>(
             *global = GlobalTransform::from_affine(world);
             if let Some(grandchildren) = grandchildren {
                 stack.push((grandchildren, world, child));
+            }
+        }
+    }
+}
+
+/// Children a slice of [`open_narrow_top`] holds at most.
+const NARROW_SLICE_CHILDREN: usize = 256;
+/// A hierarchy with fewer children than this in all is walked on one thread, however narrow
+/// its top (splitting would cost more than it saves, and allocates).
+const NARROW_MIN_CHILDREN: usize = PARALLEL_MIN_SUBTREES * NARROW_SLICE_CHILDREN / 2;
+/// Levels [`open_narrow_top`] opens at most before it gives up on splitting.
+const NARROW_MAX_LEVELS: usize = 6;
+
+/// A run of children of one written parent: the children, the parent's world matrix and the
+/// parent.
+type ChildSlice<'q> = (&'q [Entity], Affine3A, Entity);
+
+/// For a few subtrees: writes their tops, then opens them level by level (writing each level)
+/// until the children of the last level opened can be cut into at least
+/// [`PARALLEL_MIN_SUBTREES`] slices of at most [`NARROW_SLICE_CHILDREN`], and returns those
+/// slices, whose subtrees are still to write. When no level is that wide within
+/// [`NARROW_MAX_LEVELS`] (small subtrees, long chains), it writes everything itself and
+/// returns no slices: every entity is written once either way.
+fn open_narrow_top<'q>(
+    nodes: &'q NodeQuery,
+    work: &[Work],
+    stack: &mut Vec<(&'q Children, Affine3A, Entity)>,
+) -> Vec<ChildSlice<'q>> {
+    let mut frontier: Vec<(Entity, Affine3A)> = Vec::with_capacity(work.len());
+    // Write the tops.
+    for &item in work {
+        match item {
+            Work::Top(entity, parent_world) => {
+                // SAFETY: single-threaded here; the work items are disjoint subtrees and no
+                // other reference to their components is alive.
+                let Ok((transform, mut global, children, _)) =
+                    (unsafe { nodes.get_unchecked(entity) })
+                else {
+                    continue;
+                };
+                let world = parent_world * transform.to_affine();
+                *global = GlobalTransform::from_affine(world);
+                if children.is_some() {
+                    frontier.push((entity, world));
+                }
+            }
+            Work::Below(entity, world) => frontier.push((entity, world)),
+        }
+    }
+    for _ in 0..NARROW_MAX_LEVELS {
+        let mut slices = Vec::new();
+        for &(parent, world) in &frontier {
+            let Ok((_, _, Some(children), _)) = nodes.get(parent) else {
+                continue;
+            };
+            for chunk in children.chunks(NARROW_SLICE_CHILDREN) {
+                slices.push((chunk, world, parent));
+            }
+        }
+        if slices.len() >= PARALLEL_MIN_SUBTREES || slices.is_empty() {
+            return slices;
+        }
+        // Too few: write this level and open the next.
+        let mut next = Vec::new();
+        for &(children, world, parent) in &slices {
+            for &child in children {
+                // SAFETY: single-threaded; each child is fetched once, through the parent it
+                // names.
+                let Ok((transform, mut global, grandchildren, child_of)) =
+                    (unsafe { nodes.get_unchecked(child) })
+                else {
+                    continue;
+                };
+                if child_of.map(ChildOf::parent) != Some(parent) {
+                    continue;
+                }
+                let child_world = world * transform.to_affine();
+                *global = GlobalTransform::from_affine(child_world);
+                if grandchildren.is_some() {
+                    next.push((child, child_world));
+                }
+            }
+        }
+        frontier = next;
+    }
+    // Still narrow after every level: finish the rest on this thread.
+    for &(parent, world) in &frontier {
+        // SAFETY: single-threaded; the frontier's entities are written, their subtrees not.
+        unsafe { propagate_subtree(nodes, Work::Below(parent, world), stack) };
+    }
+    Vec::new()
+}
+
+/// Writes `children` of `parent` (whose world matrix is `parent_world`) and everything below
+/// them, depth first.
+///
+/// # Safety
+///
+/// As [`propagate_subtree`]: exclusive access to the subtrees below `children`.
+unsafe fn walk_below<'q>(
+    nodes: &'q NodeQuery,
+    children: &'q [Entity],
+    parent_world: Affine3A,
+    parent: Entity,
+    stack: &mut Vec<(&'q [Entity], Affine3A, Entity)>,
+) {
+    stack.clear();
+    stack.push((children, parent_world, parent));
+    while let Some((children, parent_world, parent)) = stack.pop() {
+        for &child in children {
+            // SAFETY: the caller guarantees exclusive access; the parent check below ensures
+            // no entity is fetched twice.
+            let Ok((transform, mut global, grandchildren, child_of)) =
+                (unsafe { nodes.get_unchecked(child) })
+            else {
+                continue;
+            };
+            if child_of.map(ChildOf::parent) != Some(parent) {
+                continue;
+            }
+            let world = parent_world * transform.to_affine();
+            *global = GlobalTransform::from_affine(world);
+            if let Some(grandchildren) = grandchildren {
+                stack.push((&grandchildren[..], world, child));
             }
         }
     }
@@ -1140,5 +1296,64 @@ mod tests {
         run(&mut world, &mut s);
         let y = world.get::<GlobalTransform>(last).unwrap().translation().y;
         assert_eq!(y, 5.0, "root move reaches the leaf");
+    }
+    /// `parent_world × local`, walking up through `ChildOf`.
+    fn reference(world: &World, entity: Entity) -> Mat4 {
+        let own = local(world, entity);
+        match world.get::<ChildOf>(entity) {
+            Some(c) if world.get::<Transform>(c.parent()).is_some() => {
+                reference(world, c.parent()) * own
+            }
+            _ => own,
+        }
+    }
+
+    #[test]
+    fn a_narrow_top_over_thousands_is_shared_out_and_matches_the_reference() {
+        // One root, 12 children, 1,000 grandchildren each, some with a child of their own:
+        // wide enough below a narrow top to be opened and cut into slices.
+        ComputeTaskPool::get_or_init(TaskPool::default);
+        let mut world = World::new();
+        let mut s = schedule();
+        let twist = |i: usize| {
+            Transform::from_xyz(i as f32 * 0.01, 1.0, -0.5)
+                .with_rotation(Quat::from_rotation_y(i as f32 * 0.37) * Quat::from_rotation_z(0.2))
+        };
+        let root = world.spawn(moved()).id();
+        let mut mids = Vec::new();
+        let mut all = vec![root];
+        for m in 0..12 {
+            let mid = world.spawn((twist(m), ChildOf(root))).id();
+            mids.push(mid);
+            all.push(mid);
+            for l in 0..1000 {
+                let leaf = world.spawn((twist(l), ChildOf(mid))).id();
+                all.push(leaf);
+                if l % 97 == 0 {
+                    all.push(world.spawn((twist(l + 1), ChildOf(leaf))).id());
+                }
+            }
+        }
+        let check = |world: &World, what: &str| {
+            for &e in &all {
+                assert_mat(world_of(world, e), reference(world, e), what);
+            }
+        };
+        run(&mut world, &mut s);
+        check(&world, "first run");
+        world
+            .entity_mut(root)
+            .insert(Transform::from_xyz(5.0, 0.0, 0.0));
+        if let Some(mut t) = world.get_mut::<Transform>(mids[3]) {
+            t.rotate_y(0.5);
+        }
+        run(&mut world, &mut s);
+        check(&world, "root and a child moved");
+        // Without clear_trackers between runs, and after a reparent.
+        let leaf = all[20];
+        world.entity_mut(leaf).insert(ChildOf(mids[7]));
+        world.entity_mut(root).insert(moved());
+        schedule().run(&mut world);
+        check(&world, "reparented, trackers not cleared");
     }
 }
