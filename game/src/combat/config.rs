@@ -130,6 +130,10 @@ pub struct WeaponDesc {
     /// Linear RGB glow of the bolt and its muzzle flash.
     #[serde(default = "default_bolt_color")]
     pub color: [f32; 3],
+    /// Largest angle, degrees, by which a shot strays from its aim (seeded: the same round
+    /// strays the same way).
+    #[serde(default)]
+    pub spread: f32,
 }
 
 fn default_projectile_radius() -> f32 {
@@ -366,6 +370,7 @@ impl CombatDesc {
             positive(&at, &what("lifetime"), w.lifetime)?;
             positive(&at, &what("radius"), w.radius)?;
             positive(&at, &what("length"), w.length)?;
+            non_negative(&at, &what("spread"), w.spread)?;
             if !w.color.iter().all(|c| c.is_finite() && *c >= 0.0) {
                 return Err(invalid(&at, what("color must be finite and not negative")));
             }

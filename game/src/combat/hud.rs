@@ -7,7 +7,7 @@ use engine::{camera::ViewportSize, hud::Hud, transform::Transform};
 use glam::{Vec2, Vec3, Vec4};
 
 /// Range of the radar, world units from the player to its rim.
-pub const RADAR_RANGE: f32 = 250.0;
+pub const RADAR_RANGE: f32 = 160.0;
 
 const TEXT: Vec4 = Vec4::new(0.55, 1.0, 0.85, 0.95);
 const DIM: Vec4 = Vec4::new(0.35, 0.8, 0.65, 0.45);
@@ -57,13 +57,16 @@ pub fn draw_hud(
     }
     hud.disc(c, 1.5 * scale.max(1.0), TEXT);
 
-    // Score and kills, top left.
-    let at = Vec2::splat(margin);
-    let line = hud.text(at, text, &format!("SCORE {}", state.score), TEXT);
+    // Score, kills and shots, top centre (the window's panel hint is top left).
+    let score = format!("SCORE {}", state.score);
+    let counts = format!("KILLS {}  SHOTS {}", state.kills, state.shots);
+    let line = Hud::text_size(text, &score);
+    hud.text(Vec2::new(c.x - line.x * 0.5, margin), text, &score, TEXT);
+    let under = Hud::text_size(text * 0.7, &counts);
     hud.text(
-        at + Vec2::Y * (line.y + 6.0 * scale),
+        Vec2::new(c.x - under.x * 0.5, margin + line.y + 6.0 * scale),
         text * 0.7,
-        &format!("KILLS {}  SHOTS {}", state.kills, state.shots),
+        &counts,
         DIM.with_w(0.9),
     );
 

@@ -141,7 +141,7 @@ pub fn spawn_enemies(
 pub fn steer_enemies(
     mut commands: Commands,
     rules: Option<Res<CombatRules>>,
-    state: Res<CombatState>,
+    mut state: ResMut<CombatState>,
     time: Res<Time>,
     meshes: Res<CombatMeshes>,
     player: Query<&Transform, (With<PlayerShip>, Without<Enemy>)>,
@@ -210,16 +210,29 @@ pub fn steer_enemies(
         {
             enemy.cooldown = weapon.cooldown;
             let muzzle = transform.translation + heading * (desc.radius * 1.2);
+            let aim = (player.translation - muzzle).normalize_or(heading);
+            let direction = stray(&mut state, aim, weapon.spread);
             spawn_projectile(
                 &mut commands,
                 &meshes,
                 weapon,
                 muzzle,
-                (player.translation - muzzle).normalize_or(heading),
+                direction,
                 layers::ENEMY_SHOT,
             );
         }
     }
+}
+
+/// `aim` turned by a seeded random angle of at most `spread_degrees` in a random direction.
+fn stray(state: &mut CombatState, aim: Vec3, spread_degrees: f32) -> Vec3 {
+    if spread_degrees <= 0.0 {
+        return aim;
+    }
+    let angle = state.random().sqrt() * spread_degrees.to_radians();
+    let axis = aim.any_orthonormal_vector();
+    let around = Quat::from_axis_angle(aim, state.random_range(0.0, std::f32::consts::TAU));
+    (around * Quat::from_axis_angle(axis, angle) * aim).normalize_or(aim)
 }
 
 fn spawn_projectile(
@@ -292,6 +305,7 @@ pub fn fire_guns(
         };
         let muzzle = camera.transform_point(gun.muzzle);
         let direction = (aim - muzzle).normalize_or(camera.forward());
+        let direction = stray(&mut state, direction, weapon.spread);
         spawn_projectile(
             &mut commands,
             &meshes,
