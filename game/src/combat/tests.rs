@@ -191,3 +191,68 @@ fn enemy_fire_takes_hull_until_game_over_and_r_restarts_the_round() {
     assert!(!s.game_over && s.hull == 100.0 && s.score == 0, "{s:?}");
     assert_eq!(enemies(&mut app).len(), 1, "the placed drone is back");
 }
+
+#[test]
+fn reloading_restarts_the_round_keeps_the_camera_and_a_broken_section_changes_nothing() {
+    let game = format!(
+        r#"{WEAPONS} enemies: [(name: "drone", mesh: "DRONE", hit_points: 50, speed: 0, radius: 2, score: 70)],
+        placed: [(enemy: "drone", position: (0, 0, 40))]"#
+    );
+    let path = scene("reload", &game);
+    let mut app = app(&path);
+    press(&mut app, MouseButton::Left, ButtonState::Pressed);
+    run(&mut app, 30);
+    press(&mut app, MouseButton::Left, ButtonState::Released);
+    assert!(state(&app).shots > 0);
+    let camera = {
+        let world = app.world_mut();
+        world
+            .query_filtered::<Entity, With<PlayerShip>>()
+            .iter(world)
+            .next()
+    };
+    let Some(camera) = camera else {
+        panic!("the camera is the player's ship");
+    };
+    app.world_mut()
+        .entity_mut(camera)
+        .insert(Transform::from_xyz(7.0, 8.0, 9.0));
+    let reloaded =
+        crate::scene::load_world(app.world_mut(), &path, crate::scene::CameraPlacement::Keep);
+    assert!(reloaded.is_ok(), "{reloaded:?}");
+    assert_eq!(state(&app).shots, 0, "a new round");
+    assert_eq!(enemies(&mut app).len(), 1);
+    assert_eq!(
+        app.world().get::<Transform>(camera).map(|t| t.translation),
+        Some(Vec3::new(7.0, 8.0, 9.0)),
+        "the camera stays where it is"
+    );
+    // A broken section: the round and the scene stay.
+    press(&mut app, MouseButton::Left, ButtonState::Pressed);
+    run(&mut app, 10);
+    let before = state(&app);
+    let broken = game.replace("hit_points: 50", "hit_points: -1");
+    let text = format!(
+        "(camera: (position: (0, 0, 0)), entities: [], game: ({}))",
+        broken.replace(
+            "DRONE",
+            &Path::new(env!("CARGO_MANIFEST_DIR"))
+                .join("../assets/enemies/drone.obj")
+                .display()
+                .to_string()
+        )
+    );
+    let written = std::fs::write(&path, text);
+    assert!(written.is_ok());
+    let failed =
+        crate::scene::load_world(app.world_mut(), &path, crate::scene::CameraPlacement::Keep);
+    let message = failed.map(|_| ()).map_err(|e| format!("{e:#}"));
+    assert!(
+        message
+            .as_ref()
+            .is_err_and(|e| e.contains("scene.ron:4: enemy `drone`: hit_points")),
+        "{message:?}"
+    );
+    assert_eq!(state(&app), before, "the round goes on");
+    assert!(app.world().contains_resource::<CombatRules>());
+}
