@@ -126,6 +126,64 @@ pub enum TextureError {
     },
 }
 
+/// Why a cubemap (six face files) could not be loaded. Every variant names a file.
+#[derive(Debug, thiserror::Error)]
+pub enum CubemapError {
+    /// A face file is missing, not a regular file, too large or cannot be decoded.
+    #[error("cubemap face {face}: {source}")]
+    Face {
+        /// `+X`, `-X`, `+Y`, `-Y`, `+Z` or `-Z`.
+        face: &'static str,
+        /// Why; names the file.
+        #[source]
+        source: TextureError,
+    },
+    /// A face is not square.
+    #[error("{}: a cubemap face must be square, this one is {width}x{height}", path.display())]
+    NotSquare {
+        path: PathBuf,
+        width: u32,
+        height: u32,
+    },
+    /// A face's size differs from the first face's.
+    #[error(
+        "{}: cubemap face is {size}x{size} but {} is {expected}x{expected}; all six must be one size",
+        path.display(),
+        first.display()
+    )]
+    SizeMismatch {
+        path: PathBuf,
+        size: u32,
+        first: PathBuf,
+        expected: u32,
+    },
+    /// Fewer than six usable faces (not reachable through the loaders; kept for safety).
+    #[error("{}: cubemap needs six faces", path.display())]
+    Incomplete { path: PathBuf },
+}
+
+impl CubemapError {
+    /// The file the error is about.
+    pub fn path(&self) -> &std::path::Path {
+        match self {
+            CubemapError::Face { source, .. } => texture_error_path(source),
+            CubemapError::NotSquare { path, .. }
+            | CubemapError::SizeMismatch { path, .. }
+            | CubemapError::Incomplete { path } => path,
+        }
+    }
+}
+
+fn texture_error_path(e: &TextureError) -> &std::path::Path {
+    match e {
+        TextureError::File(f) => f.path(),
+        TextureError::Io { path, .. }
+        | TextureError::Decode { path, .. }
+        | TextureError::Empty { path }
+        | TextureError::ZeroSize { path, .. } => path,
+    }
+}
+
 /// Any asset error, for callers that load several kinds.
 #[derive(Debug, thiserror::Error)]
 pub enum AssetError {
@@ -135,4 +193,6 @@ pub enum AssetError {
     T3d(#[from] T3dError),
     #[error(transparent)]
     Texture(#[from] TextureError),
+    #[error(transparent)]
+    Cubemap(#[from] CubemapError),
 }

@@ -4,10 +4,12 @@
 //! Data flow: [`load_obj_cached`] (or [`import_obj`]) turns an `.obj` into a [`Model`]: CPU-side
 //! [`MeshData`] in engine space (left-handed, +Y up, +Z forward), one [`Material`] per submesh slot,
 //! and an [`ImportReport`] of everything that was repaired. [`load_texture_or_fallback`] turns the
-//! material's texture paths into [`TextureData`] (RGBA8 plus mips). [`Assets`] and [`Handle`] share
+//! material's texture paths into [`TextureData`] (RGBA8 plus mips); [`load_cubemap_folder`] six
+//! faces into a [`CubemapData`] (a skybox). [`Assets`] and [`Handle`] share
 //! each loaded file between every entity that uses it. Nothing here touches the GPU.
 
 mod cache;
+mod cubemap;
 mod encoding;
 mod error;
 mod handle;
@@ -23,7 +25,11 @@ mod tangents;
 mod texture;
 
 pub use cache::{cache_path_for, load_obj_cached};
-pub use error::{AssetError, ObjError, T3dError, TextureError};
+pub use cubemap::{
+    CubeFace, CubemapData, cubemap_folder_paths, direction_from_face_uv, face_uv_from_direction,
+    load_cubemap, load_cubemap_folder,
+};
+pub use error::{AssetError, CubemapError, ObjError, T3dError, TextureError};
 pub use handle::{Assets, Handle};
 pub use hash::{SourceStamp, source_hash};
 pub use io::{FileReadError, read_regular_file};

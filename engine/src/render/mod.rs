@@ -10,6 +10,7 @@
 mod batch;
 mod components;
 mod resources;
+mod skybox;
 
 #[cfg(feature = "render")]
 mod capture;
@@ -41,6 +42,7 @@ pub use resources::{
     AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, GpuAssetStats,
     RetainCpuData, ShaderError, ShaderStatus, UnknownDebugView,
 };
+pub use skybox::Skybox;
 
 #[cfg(feature = "render")]
 pub use capture::{
@@ -65,7 +67,7 @@ pub use surface::{Acquired, SurfaceFrame, acquire, render_to_surface, surface_co
 pub use texture::GpuTexture;
 
 use crate::app::{App, Plugin, Render};
-use crate::assets::{Assets, MeshData, TextureData};
+use crate::assets::{Assets, CubemapData, MeshData, TextureData};
 use bevy_ecs::schedule::{IntoScheduleConfigs, SystemSet};
 
 /// The renderer's systems, for ordering against.
@@ -94,6 +96,7 @@ impl Plugin for RenderPlugin {
             .init_resource::<RenderBatches>()
             .init_resource::<Assets<MeshData>>()
             .init_resource::<Assets<TextureData>>()
+            .init_resource::<Assets<CubemapData>>()
             .add_systems(
                 Render,
                 extract_render_batches.in_set(RenderSystems::Extract),

@@ -114,6 +114,7 @@ pub struct Renderer {
     frame_bind_group: wgpu::BindGroup,
     sampler: wgpu::Sampler,
     pipelines: Pipelines,
+    skybox: passes::skybox::SkyboxPass,
     /// `None`: a mesh without triangles (never drawn).
     meshes: HashMap<Handle<MeshData>, Resident<Option<GpuMesh>>>,
     textures: HashMap<Handle<TextureData>, Resident<GpuTexture>>,
@@ -217,6 +218,7 @@ impl Renderer {
         let align = u64::from(device.limits().min_uniform_buffer_offset_alignment.max(1));
         let stride = (size_of::<MaterialUniform>() as u64).div_ceil(align) * align;
         let material_slots = MaterialSlots::new(device, &layouts.constants, 16, stride);
+        let skybox = passes::skybox::SkyboxPass::new(device)?;
         Ok(Self {
             ctx: ctx.clone(),
             config,
@@ -224,6 +226,7 @@ impl Renderer {
             frame_bind_group,
             sampler,
             pipelines,
+            skybox,
             meshes: HashMap::new(),
             textures: HashMap::new(),
             white,
@@ -278,6 +281,7 @@ impl Renderer {
             mesh_bytes: meshes.map(|m| m.bytes).sum(),
             texture_bytes: self.textures.values().map(|t| t.gpu.bytes).sum(),
             material_bytes: self.material_slots.buffer.size(),
+            skybox_bytes: self.skybox.resident_bytes(),
         }
     }
 
@@ -398,7 +402,8 @@ impl Renderer {
     /// [`extract_render_batches`](super::extract_render_batches)), [`Assets<MeshData>`],
     /// [`Assets<TextureData>`] (and releases the CPU data of what it uploads, see
     /// [`RetainCpuData`]), [`DirectionalLight`], [`AmbientLight`], [`ClearColor`],
-    /// [`DebugView`]; every [`SWEEP_INTERVAL`] frames at most, the `Mesh` and `Material` of
+    /// [`DebugView`], [`Skybox`](super::Skybox) and its cubemap (see
+    /// [`passes::skybox`]); every [`SWEEP_INTERVAL`] frames at most, the `Mesh` and `Material` of
     /// every entity, to free what none uses.
     pub fn render(
         &mut self,
@@ -438,6 +443,12 @@ impl Renderer {
             return Err(RenderError::MissingRenderPlugin);
         };
         let camera_present = batches.camera.is_some();
+        let camera = batches.camera;
+        self.skybox
+            .prepare(&self.ctx, world, camera.as_ref(), target.format, samples);
+        let Some(batches) = world.get_resource::<RenderBatches>() else {
+            return Err(RenderError::MissingRenderPlugin);
+        };
         let stride = self.material_slots.stride as usize;
         let count = batches.instances.len() as u64;
 
@@ -517,8 +528,16 @@ impl Renderer {
             b: f64::from(clear.z),
             a: f64::from(clear.w),
         };
-        let mut draw_calls =
-            passes::world::record(encoder, color, &targets.depth, clear, inputs, &world_items);
+        let sky = self.skybox.draw_item(target.format, samples);
+        let mut draw_calls = passes::world::record(
+            encoder,
+            color,
+            &targets.depth,
+            clear,
+            inputs,
+            &world_items,
+            sky.as_ref(),
+        );
         draw_calls +=
             passes::cockpit::record(encoder, color, &targets.depth, inputs, &cockpit_items);
         let encode = encode_start.elapsed();

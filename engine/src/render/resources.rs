@@ -187,12 +187,14 @@ pub struct GpuAssetStats {
     pub texture_bytes: u64,
     /// Bytes of the material constants buffer.
     pub material_bytes: u64,
+    /// Bytes of the skybox cubemap's texels (six faces, every mip level); 0 without a sky.
+    pub skybox_bytes: u64,
 }
 
 impl GpuAssetStats {
-    /// Mesh, texture and material bytes together.
+    /// Mesh, texture, material and skybox bytes together.
     pub fn total_bytes(&self) -> u64 {
-        self.mesh_bytes + self.texture_bytes + self.material_bytes
+        self.mesh_bytes + self.texture_bytes + self.material_bytes + self.skybox_bytes
     }
 }
 

@@ -1,6 +1,6 @@
 //! Typed errors of the scene layer. Every variant names the file it is about and keeps the
 //! error that caused it, so a scene error still says which OBJ line broke.
-use crate::assets::{FileReadError, ObjError, T3dError, TextureError};
+use crate::assets::{CubemapError, FileReadError, ObjError, T3dError, TextureError};
 use std::path::{Path, PathBuf};
 
 /// Why a model file (`.obj` with its MTL files, or `.t3d`) could not be loaded.
@@ -78,6 +78,17 @@ pub enum SceneError {
         #[source]
         source: Box<ModelError>,
     },
+    /// The scene's `skybox` folder could not be loaded as a cubemap.
+    #[error("{}:{line}: cannot load the skybox: {source}", path.display())]
+    Skybox {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line of the `skybox` field.
+        line: usize,
+        /// Why; names the face file.
+        #[source]
+        source: CubemapError,
+    },
     /// A model given to [`spawn_model`](super::spawn_model) could not be loaded.
     #[error(transparent)]
     Model(Box<ModelError>),
@@ -96,7 +107,8 @@ impl SceneError {
             SceneError::Read { source } => source.path(),
             SceneError::Parse { path, .. }
             | SceneError::Invalid { path, .. }
-            | SceneError::Mesh { path, .. } => path,
+            | SceneError::Mesh { path, .. }
+            | SceneError::Skybox { path, .. } => path,
             SceneError::Model(m) => m.path(),
         }
     }
@@ -130,6 +142,13 @@ pub enum ReloadError {
         path: PathBuf,
         /// The importer's warning, `file:line: what`.
         message: String,
+    },
+    /// An edited skybox face could not be loaded (or no longer matches the others).
+    #[error("hot reload kept the last good skybox: {source}")]
+    Skybox {
+        /// Why; names the face file.
+        #[source]
+        source: CubemapError,
     },
     /// The edited texture could not be decoded.
     #[error("hot reload kept the last good texture: {source}")]

@@ -17,9 +17,14 @@ pub struct SceneFile {
     /// Ambient light colour (linear RGB).
     #[serde(default = "default_ambient")]
     pub ambient: [f32; 3],
-    /// Background colour (linear RGB).
+    /// Background colour (linear RGB), where no geometry and no skybox is.
     #[serde(default = "default_clear")]
     pub clear_color: [f32; 3],
+    /// A cubemap folder, relative to the scene file, drawn behind everything: six square faces
+    /// of one size named `px.png`, `nx.png`, `py.png`, `ny.png`, `pz.png`, `nz.png` (+X, −X, +Y,
+    /// −Y, +Z, −Z; sRGB). `None`: the clear colour shows.
+    #[serde(default)]
+    pub skybox: Option<String>,
     /// Named entities.
     #[serde(default)]
     pub entities: Vec<EntityDesc>,
@@ -330,6 +335,17 @@ mod tests {
             Some((Some([0.8, 0.1, 0.1]), None, Some([0.0, 1.0, 0.0]))),
             "{scene:?}"
         );
+    }
+
+    #[test]
+    fn the_skybox_field_is_an_optional_folder() {
+        let with = SceneFile::parse(Path::new("s.ron"), r#"(skybox: "../skybox")"#);
+        assert_eq!(
+            with.map(|s| s.skybox).map_err(|e| e.to_string()),
+            Ok(Some("../skybox".to_owned()))
+        );
+        let without = SceneFile::parse(Path::new("s.ron"), "()");
+        assert_eq!(without.map(|s| s.skybox).ok(), Some(None));
     }
 
     #[test]

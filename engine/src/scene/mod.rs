@@ -1,6 +1,6 @@
 //! The scene layer: RON scene files ([`SceneFile`]) loaded into entities with their meshes,
 //! submeshes and MTL materials, names, parents by name or the player camera, layers and
-//! scatters; all-or-nothing reloads; [`spawn_model`] for Rust code; and asset hot reload.
+//! scatters, a cubemap skybox; all-or-nothing reloads; [`spawn_model`] for Rust code; and asset hot reload.
 //!
 //! Data flow: [`load_scene`] = [`prepare_scene`] (read and check the file, import every mesh
 //! and texture into [`Assets`](crate::assets::Assets), touching no entity) then [`apply_scene`]
@@ -12,6 +12,7 @@ mod components;
 mod error;
 mod format;
 mod reload;
+mod skybox;
 mod spawn;
 
 pub use components::{
@@ -47,6 +48,7 @@ impl Plugin for ScenePlugin {
     fn build(&self, app: &mut App) {
         app.init_resource::<crate::assets::Assets<crate::assets::MeshData>>()
             .init_resource::<crate::assets::Assets<crate::assets::TextureData>>()
+            .init_resource::<crate::assets::Assets<crate::assets::CubemapData>>()
             .init_resource::<ModelCache>()
             .init_resource::<HotReload>()
             .add_systems(PreUpdate, hot_reload.in_set(SceneSystems::HotReload));

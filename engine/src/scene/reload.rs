@@ -1,4 +1,5 @@
-//! Asset hot reload: every mesh, MTL and texture file the loaded models use is polled for a new
+//! Asset hot reload: every mesh, MTL and texture file the loaded models use (and the scene's
+//! skybox faces) is polled for a new
 //! modification time or size; an edited file is imported again and swapped in with
 //! [`Assets::replace`] (the generation bump tells the renderer to upload again). A broken edit
 //! keeps the last good asset and is reported, `file:line: what`, in the log and in
@@ -9,7 +10,7 @@
 use super::components::{ModelCache, ModelPart, SceneInfo, TextureLimits};
 use super::error::ReloadError;
 use super::spawn::{ImportedModel, import_model, part_material};
-use crate::assets::{Assets, Handle, MeshData, TextureData, load_texture};
+use crate::assets::{Assets, CubemapData, Handle, MeshData, TextureData, load_texture};
 use crate::render::Material;
 use bevy_ecs::prelude::*;
 use std::collections::{BTreeMap, HashMap};
@@ -80,6 +81,7 @@ pub struct ReloadReport {
 enum Target {
     Model(PathBuf),
     Texture(Handle<TextureData>),
+    Skybox(Handle<CubemapData>),
 }
 
 fn watched(world: &World) -> Vec<(PathBuf, Target)> {
@@ -97,6 +99,9 @@ fn watched(world: &World) -> Vec<(PathBuf, Target)> {
                 out.push((path.to_path_buf(), Target::Texture(handle)));
             }
         }
+    }
+    for (path, handle) in super::skybox::watched_faces(world) {
+        out.push((path, Target::Skybox(handle)));
     }
     out
 }
@@ -134,6 +139,7 @@ pub fn reload_changed_assets(world: &mut World) -> ReloadReport {
     let limit = TextureLimits::max_dimension_in(world);
     let mut models: Vec<PathBuf> = Vec::new();
     let mut textures: Vec<(PathBuf, Handle<TextureData>)> = Vec::new();
+    let mut skies: Vec<(PathBuf, Handle<CubemapData>)> = Vec::new();
     let limit_changed = {
         let mut state = world.get_resource_or_insert_with(HotReload::default);
         for (path, target) in files {
@@ -152,6 +158,11 @@ pub fn reload_changed_assets(world: &mut World) -> ReloadReport {
                     }
                 }
                 Target::Texture(handle) => textures.push((path, handle)),
+                Target::Skybox(handle) => {
+                    if !skies.iter().any(|(_, h)| *h == handle) {
+                        skies.push((path, handle));
+                    }
+                }
             }
         }
         state.limit.replace(limit).is_some_and(|old| old != limit)
@@ -165,6 +176,24 @@ pub fn reload_changed_assets(world: &mut World) -> ReloadReport {
     }
     for (path, handle) in textures {
         reload_texture(world, &path, handle, limit, &mut report);
+    }
+    for (path, handle) in skies {
+        match super::skybox::reload(world, handle) {
+            Ok(()) => {
+                // All six faces are good now, whichever was broken before.
+                let faces = super::skybox::watched_faces(world);
+                if let Some(mut state) = world.get_resource_mut::<HotReload>() {
+                    for (face, _) in &faces {
+                        state.broken.remove(face);
+                    }
+                }
+                fixed(world, &path, &mut report);
+            }
+            Err(source) => {
+                let broken = source.path().to_path_buf();
+                fail(world, &broken, ReloadError::Skybox { source }, &mut report);
+            }
+        }
     }
     if !report.reloaded.is_empty() || !report.errors.is_empty() {
         let error = outstanding_error(world);

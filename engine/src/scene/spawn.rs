@@ -11,7 +11,9 @@ use super::format::{
     line_of,
 };
 use crate::{
-    assets::{self, Assets, Handle, ImportOptions, MeshData, TextureData, TextureRole},
+    assets::{
+        self, Assets, CubemapData, Handle, ImportOptions, MeshData, TextureData, TextureRole,
+    },
     camera::Camera,
     flight::{FlightSettings, FlightState},
     render::{AmbientLight, ClearColor, CockpitLayer, DirectionalLight, Material, Mesh},
@@ -56,6 +58,8 @@ pub struct PreparedScene {
     file: SceneFile,
     plans: Vec<Plan>,
     warnings: Vec<String>,
+    /// The `skybox` field's cubemap, loaded (not yet in any store).
+    skybox: Option<CubemapData>,
 }
 
 /// Reads, parses, validates and loads the scene at `path` into `world`'s asset stores, without
@@ -73,6 +77,15 @@ pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, Sc
         warnings: Vec::new(),
     };
     check_camera(&loader, &file.camera)?;
+    let skybox = match &file.skybox {
+        Some(folder) => Some(super::skybox::load(
+            loader.world,
+            path,
+            &text,
+            &loader.dir.join(folder),
+        )?),
+        None => None,
+    };
     let mut plans = Vec::with_capacity(file.entities.len());
     let mut by_name: HashMap<&str, usize> = HashMap::new();
     for (index, entity) in file.entities.iter().enumerate() {
@@ -99,10 +112,12 @@ pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, Sc
         file,
         plans,
         warnings,
+        skybox,
     })
 }
 
-/// Replaces the current scene's entities with `scene`'s, sets the lights and clear colour, and
+/// Replaces the current scene's entities with `scene`'s, sets the lights, clear colour and
+/// [`Skybox`](crate::render::Skybox) (see [`super::skybox::apply`]), and
 /// spawns the player camera if there is none yet. An existing camera keeps its place (reload);
 /// only its flight settings and lens follow the file. Returns the camera entity.
 pub fn apply_scene(world: &mut World, scene: PreparedScene) -> Entity {
@@ -150,6 +165,7 @@ pub fn apply_scene(world: &mut World, scene: PreparedScene) -> Entity {
         }
     }
     apply_lights(world, &scene.file);
+    super::skybox::apply(world, scene.skybox);
     world.insert_resource(SceneInfo {
         path: scene.path.clone(),
         names: scene.file.entities.iter().map(|e| e.name.clone()).collect(),

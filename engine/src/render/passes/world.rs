@@ -1,8 +1,11 @@
-//! The world pass: clears colour and depth, draws the world layer.
+//! The world pass: clears colour and depth, draws the world layer, then the skybox (if any)
+//! where no geometry is.
+use super::skybox::{self, SkyboxDraw};
 use super::{ColorTarget, DrawItem, PassInputs, draw};
 
 /// Records the world pass. With MSAA the colour is stored unresolved for the cockpit pass,
-/// which resolves it. Returns the draw calls.
+/// which resolves it. The sky is drawn last, so only the pixels the world left at the cleared
+/// depth run its shader. Returns the draw calls.
 pub fn record(
     encoder: &mut wgpu::CommandEncoder,
     color: ColorTarget<'_>,
@@ -10,6 +13,7 @@ pub fn record(
     clear: wgpu::Color,
     inputs: PassInputs<'_>,
     items: &[DrawItem<'_>],
+    sky: Option<&SkyboxDraw<'_>>,
 ) -> u32 {
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
         label: Some("world pass"),
@@ -34,5 +38,6 @@ pub fn record(
         occlusion_query_set: None,
         multiview_mask: None,
     });
-    draw(&mut pass, inputs, items)
+    let calls = draw(&mut pass, inputs, items);
+    calls + sky.map_or(0, |sky| skybox::draw(&mut pass, sky))
 }

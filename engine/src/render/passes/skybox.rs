@@ -1,0 +1,521 @@
+//! The skybox: the [`Skybox`] resource's cubemap on the GPU, its pipeline, and the draw that
+//! the world pass records after the world's geometry.
+//!
+//! One full-screen triangle at the far plane (depth 1) is tested `LessEqual` against the
+//! cleared depth without writing it, so it fills exactly the pixels no geometry covered. Each
+//! pixel samples the cube along its view direction, rebuilt in `shaders/skybox.wgsl` from the
+//! inverse of `clip_from_view × view rotation`: the camera's translation never enters, so the
+//! sky turns with the view and does not move with the camera. Without a [`Skybox`] nothing is
+//! drawn and the clear colour shows.
+//!
+//! The cubemap's GPU copy is keyed by (handle, generation): a new handle or a replaced asset
+//! is uploaded and the previous copy dropped; a removed [`Skybox`] drops it too. The CPU texels
+//! are released after the upload (the GPU copy is the only one the renderer needs).
+use super::super::context::GpuContext;
+use super::super::pipeline::{DEPTH_FORMAT, create_module};
+use super::super::resources::ShaderError;
+use super::super::skybox::Skybox;
+use crate::assets::{Assets, CubemapData, Handle};
+use crate::camera::CameraView;
+use bevy_ecs::world::World;
+use glam::{Mat3, Mat4};
+use std::collections::{HashMap, HashSet};
+
+/// The skybox shader, embedded.
+pub const SKYBOX_WGSL: &str = include_str!("../../../../shaders/skybox.wgsl");
+
+/// Bind group 0 of `shaders/skybox.wgsl` (`Sky`, same field order).
+#[repr(C)]
+#[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SkyUniform {
+    /// `inverse(clip_from_view × view rotation)`: clip space to a world direction.
+    pub world_dir_from_clip: [[f32; 4]; 4],
+}
+
+const _: () = assert!(size_of::<SkyUniform>() == 64);
+
+impl SkyUniform {
+    /// The uniform for `view`: its projection and the rotation of its world matrix only (the
+    /// columns normalised, so a scaled camera still gives directions), never its translation.
+    pub fn from_view(view: &CameraView) -> Self {
+        let m = Mat3::from_mat4(view.world_from_view);
+        let unit = |v: glam::Vec3| v.try_normalize().unwrap_or(v);
+        let world_from_view_rotation = Mat4::from_mat3(Mat3::from_cols(
+            unit(m.x_axis),
+            unit(m.y_axis),
+            unit(m.z_axis),
+        ));
+        let world_dir_from_clip = world_from_view_rotation * view.clip_from_view.inverse();
+        Self {
+            world_dir_from_clip: world_dir_from_clip.to_cols_array_2d(),
+        }
+    }
+}
+
+/// The skybox's draw for one frame, handed to the world pass.
+#[derive(Debug, Clone, Copy)]
+pub struct SkyboxDraw<'a> {
+    /// The pipeline for the frame's colour format and sample count.
+    pub pipeline: &'a wgpu::RenderPipeline,
+    /// Uniform, cube texture and sampler.
+    pub bind_group: &'a wgpu::BindGroup,
+}
+
+/// Records the skybox into an open pass whose depth was cleared to 1 and holds the world's
+/// geometry: one triangle, three vertices, no buffers.
+pub fn draw(pass: &mut wgpu::RenderPass<'_>, sky: &SkyboxDraw<'_>) -> u32 {
+    pass.set_pipeline(sky.pipeline);
+    pass.set_bind_group(0, sky.bind_group, &[]);
+    pass.draw(0..3, 0..1);
+    1
+}
+
+/// The uploaded cubemap of the current [`Skybox`].
+#[derive(Debug)]
+struct ResidentCubemap {
+    handle: Handle<CubemapData>,
+    generation: u32,
+    bind_group: wgpu::BindGroup,
+    /// Kept for its size and label; the bind group's view holds it alive too.
+    _texture: wgpu::Texture,
+    bytes: u64,
+}
+
+/// The skybox's GPU state, owned by the renderer: pipelines per (format, samples), the
+/// uniform, the sampler and the current cubemap's GPU copy.
+#[derive(Debug)]
+pub struct SkyboxPass {
+    module: wgpu::ShaderModule,
+    layout: wgpu::BindGroupLayout,
+    pipeline_layout: wgpu::PipelineLayout,
+    pipelines: HashMap<(wgpu::TextureFormat, u32), wgpu::RenderPipeline>,
+    failed: HashSet<(wgpu::TextureFormat, u32)>,
+    uniform: wgpu::Buffer,
+    sampler: wgpu::Sampler,
+    resident: Option<ResidentCubemap>,
+    /// Whether this frame draws the sky (a camera, a skybox and its GPU copy).
+    active: bool,
+    warned_released: Option<(Handle<CubemapData>, u32)>,
+}
+
+impl SkyboxPass {
+    /// Creates the shader module (from the embedded `skybox.wgsl`), layouts, uniform buffer
+    /// and sampler.
+    pub fn new(device: &wgpu::Device) -> Result<Self, ShaderError> {
+        let module = create_module(device, "<embedded>/skybox.wgsl", SKYBOX_WGSL)?;
+        let layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("skybox bind group layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Buffer {
+                        ty: wgpu::BufferBindingType::Uniform,
+                        has_dynamic_offset: false,
+                        min_binding_size: wgpu::BufferSize::new(size_of::<SkyUniform>() as u64),
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::Cube,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 2,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let pipeline_layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("skybox pipeline layout"),
+            bind_group_layouts: &[Some(&layout)],
+            immediate_size: 0,
+        });
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("skybox uniform"),
+            size: size_of::<SkyUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("skybox sampler"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        Ok(Self {
+            module,
+            layout,
+            pipeline_layout,
+            pipelines: HashMap::new(),
+            failed: HashSet::new(),
+            uniform,
+            sampler,
+            resident: None,
+            active: false,
+            warned_released: None,
+        })
+    }
+
+    /// Bytes of the resident cubemap (0 without one).
+    pub fn resident_bytes(&self) -> u64 {
+        self.resident.as_ref().map_or(0, |r| r.bytes)
+    }
+
+    /// Prepares this frame's sky: follows the [`Skybox`] resource (uploading its cubemap when
+    /// the handle or generation changed, dropping the old copy; dropping it when the resource
+    /// is gone), builds the pipeline for `format`/`samples` on first use and writes the
+    /// uniform for `camera`. Reads [`Skybox`] and [`Assets<CubemapData>`]; releases the CPU
+    /// texels of what it uploads.
+    pub fn prepare(
+        &mut self,
+        ctx: &GpuContext,
+        world: &mut World,
+        camera: Option<&CameraView>,
+        format: wgpu::TextureFormat,
+        samples: u32,
+    ) {
+        self.active = false;
+        let Some(sky) = world.get_resource::<Skybox>().copied() else {
+            self.resident = None;
+            return;
+        };
+        let generation = world
+            .get_resource::<Assets<CubemapData>>()
+            .and_then(|a| a.generation(sky.cubemap));
+        let Some(generation) = generation else {
+            // The cubemap left its store: nothing to draw, nothing to keep.
+            self.resident = None;
+            return;
+        };
+        let current = self
+            .resident
+            .as_ref()
+            .is_some_and(|r| r.handle == sky.cubemap && r.generation == generation);
+        if !current {
+            self.upload(ctx, world, sky.cubemap, generation);
+        }
+        let Some(camera) = camera else {
+            return;
+        };
+        if self.resident.is_none() || self.pipeline(&ctx.device, format, samples).is_none() {
+            return;
+        }
+        let uniform = SkyUniform::from_view(camera);
+        ctx.queue
+            .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        self.active = true;
+    }
+
+    /// The draw for this frame, when [`Self::prepare`] found a sky to draw.
+    pub fn draw_item(&self, format: wgpu::TextureFormat, samples: u32) -> Option<SkyboxDraw<'_>> {
+        if !self.active {
+            return None;
+        }
+        Some(SkyboxDraw {
+            pipeline: self.pipelines.get(&(format, samples))?,
+            bind_group: &self.resident.as_ref()?.bind_group,
+        })
+    }
+
+    fn upload(
+        &mut self,
+        ctx: &GpuContext,
+        world: &mut World,
+        handle: Handle<CubemapData>,
+        generation: u32,
+    ) {
+        // The old copy goes first, whatever happens to the new one.
+        self.resident = None;
+        let Some(mut assets) = world.get_resource_mut::<Assets<CubemapData>>() else {
+            return;
+        };
+        let Some(cube) = assets.get_mut(handle) else {
+            return;
+        };
+        if cube.is_released() {
+            if self.warned_released != Some((handle, generation)) {
+                self.warned_released = Some((handle, generation));
+                log::warn!(
+                    "skybox cubemap {} has no CPU data to upload (released by another renderer?)",
+                    handle.index()
+                );
+            }
+            return;
+        }
+        let resident = self.upload_cube(ctx, cube, handle, generation);
+        cube.release_cpu_data();
+        log::info!(
+            "GPU skybox: {}x{} faces, {:.1} MB",
+            resident.as_ref().map_or(0, |_| cube.size),
+            resident.as_ref().map_or(0, |_| cube.size),
+            resident.as_ref().map_or(0, |r| r.bytes) as f64 / 1e6
+        );
+        self.resident = resident;
+    }
+
+    fn upload_cube(
+        &self,
+        ctx: &GpuContext,
+        cube: &CubemapData,
+        handle: Handle<CubemapData>,
+        generation: u32,
+    ) -> Option<ResidentCubemap> {
+        let device = &ctx.device;
+        let max = device.limits().max_texture_dimension_2d;
+        let size = cube.size;
+        if size == 0 || size > max {
+            log::error!("skybox cubemap {size}x{size} exceeds the device limit {max}");
+            return None;
+        }
+        // Mip levels every face has at the expected size.
+        let mut levels = 0usize;
+        loop {
+            let (w, expected_len) = {
+                let w = (size >> levels).max(1);
+                (w, w as usize * w as usize * 4)
+            };
+            let complete = cube.faces.iter().all(|f| {
+                f.mips
+                    .get(levels)
+                    .is_some_and(|m| m.width == w && m.height == w && m.data.len() == expected_len)
+            });
+            if !complete {
+                break;
+            }
+            levels += 1;
+            if w == 1 {
+                break;
+            }
+        }
+        if levels == 0 {
+            log::error!(
+                "skybox cubemap {}: faces have no usable texels",
+                handle.index()
+            );
+            return None;
+        }
+        let label = format!("skybox cubemap {}", handle.index());
+        let texture = device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(&label),
+            size: wgpu::Extent3d {
+                width: size,
+                height: size,
+                depth_or_array_layers: 6,
+            },
+            mip_level_count: levels as u32,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8UnormSrgb,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let mut bytes = 0u64;
+        for (layer, face) in cube.faces.iter().enumerate() {
+            for (level, mip) in face.mips.iter().take(levels).enumerate() {
+                ctx.queue.write_texture(
+                    wgpu::TexelCopyTextureInfo {
+                        texture: &texture,
+                        mip_level: level as u32,
+                        origin: wgpu::Origin3d {
+                            x: 0,
+                            y: 0,
+                            z: layer as u32,
+                        },
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    &mip.data,
+                    wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(mip.width * 4),
+                        rows_per_image: Some(mip.height),
+                    },
+                    wgpu::Extent3d {
+                        width: mip.width,
+                        height: mip.height,
+                        depth_or_array_layers: 1,
+                    },
+                );
+                bytes += mip.data.len() as u64;
+            }
+        }
+        let view = texture.create_view(&wgpu::TextureViewDescriptor {
+            label: Some(&format!("{label} cube view")),
+            dimension: Some(wgpu::TextureViewDimension::Cube),
+            ..Default::default()
+        });
+        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("skybox bind group"),
+            layout: &self.layout,
+            entries: &[
+                wgpu::BindGroupEntry {
+                    binding: 0,
+                    resource: self.uniform.as_entire_binding(),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 1,
+                    resource: wgpu::BindingResource::TextureView(&view),
+                },
+                wgpu::BindGroupEntry {
+                    binding: 2,
+                    resource: wgpu::BindingResource::Sampler(&self.sampler),
+                },
+            ],
+        });
+        Some(ResidentCubemap {
+            handle,
+            generation,
+            bind_group,
+            _texture: texture,
+            bytes,
+        })
+    }
+
+    /// The pipeline for `format`/`samples`, built on first use (a failure is logged once and
+    /// the sky is not drawn for that target).
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+        samples: u32,
+    ) -> Option<&wgpu::RenderPipeline> {
+        let key = (format, samples);
+        if !self.pipelines.contains_key(&key) && !self.failed.contains(&key) {
+            match build_pipeline(device, &self.pipeline_layout, &self.module, format, samples) {
+                Ok(p) => {
+                    self.pipelines.insert(key, p);
+                }
+                Err(e) => {
+                    log::error!("{e}");
+                    self.failed.insert(key);
+                }
+            }
+        }
+        self.pipelines.get(&key)
+    }
+}
+
+fn build_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    format: wgpu::TextureFormat,
+    samples: u32,
+) -> Result<wgpu::RenderPipeline, String> {
+    let label = format!("skybox pipeline ({format:?}, {samples}x)");
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(&label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(false),
+            depth_compare: Some(wgpu::CompareFunction::LessEqual),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: None,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    match pollster::block_on(scope.pop()) {
+        Some(e) => Err(format!("{label}: {e}")),
+        None => Ok(pipeline),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::assets::{CubeFace, face_uv_from_direction};
+    use glam::{Quat, Vec3, Vec4};
+
+    fn view_at(eye: Vec3, rotation: Quat) -> CameraView {
+        let world_from_view = Mat4::from_rotation_translation(rotation, eye);
+        let clip_from_view = crate::camera::Camera::default().clip_from_view();
+        let view_from_world = world_from_view.inverse();
+        CameraView {
+            world_from_view,
+            view_from_world,
+            clip_from_view,
+            clip_from_world: clip_from_view * view_from_world,
+            eye,
+        }
+    }
+
+    fn direction_at(u: &SkyUniform, ndc_x: f32, ndc_y: f32) -> Vec3 {
+        let p =
+            Mat4::from_cols_array_2d(&u.world_dir_from_clip) * Vec4::new(ndc_x, ndc_y, 0.5, 1.0);
+        p.truncate() / p.w
+    }
+
+    #[test]
+    fn the_skybox_uniform_ignores_the_camera_position() {
+        let r = Quat::from_rotation_y(0.7) * Quat::from_rotation_x(-0.3);
+        let a = SkyUniform::from_view(&view_at(Vec3::ZERO, r));
+        let b = SkyUniform::from_view(&view_at(Vec3::new(1e4, -300.0, 42.0), r));
+        assert_eq!(a, b, "translation must not enter the sky");
+    }
+
+    #[test]
+    fn the_screen_centre_looks_along_the_view_and_up_is_up() {
+        // A camera turned 90° right (about +Y) looks along +X in the left-handed engine.
+        let u = SkyUniform::from_view(&view_at(
+            Vec3::ZERO,
+            Quat::from_rotation_y(90f32.to_radians()),
+        ));
+        let centre = direction_at(&u, 0.0, 0.0).normalize();
+        assert!(centre.abs_diff_eq(Vec3::X, 1e-5), "centre {centre}");
+        assert_eq!(
+            face_uv_from_direction(centre).map(|f| f.0),
+            Some(CubeFace::PosX)
+        );
+        let top = direction_at(&u, 0.0, 0.9);
+        assert!(top.y > 0.0, "the top of the screen looks up: {top}");
+        let right = direction_at(&u, 0.9, 0.0);
+        assert!(right.z < 0.0, "looking +X, right is -Z: {right}");
+    }
+
+    #[test]
+    fn the_embedded_shader_validates() {
+        if let Err(e) = super::super::super::pipeline::validate_wgsl("skybox.wgsl", SKYBOX_WGSL) {
+            panic!("{e}");
+        }
+    }
+}
