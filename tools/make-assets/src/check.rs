@@ -6,7 +6,7 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail, ensure};
-use engine::assets::{ImportOptions, TextureRole, import_obj, load_texture};
+use engine::assets::{ImportOptions, TextureRole, import_obj, load_cubemap_folder, load_texture};
 use image::RgbaImage;
 
 use crate::export::AssetSet;
@@ -101,6 +101,24 @@ fn texture_matches(path: &Path, texels: &[u8], painted: &RgbaImage, grey: bool) 
             px % w,
             px / w
         );
+    }
+    Ok(())
+}
+
+/// Reads the skybox folder back with the engine's cubemap loader: six faces of the painted
+/// size, in layer order, with the painted texels.
+pub fn written_sky(dir: &Path, faces: &[RgbaImage; 6]) -> Result<()> {
+    let cube = load_cubemap_folder(dir, u32::MAX)
+        .with_context(|| format!("{}: the engine cannot load the cubemap", dir.display()))?;
+    ensure!(
+        cube.size == faces[0].width(),
+        "{}: the engine reads {read}x{read} faces, {painted}x{painted} were painted",
+        dir.display(),
+        read = cube.size,
+        painted = faces[0].width()
+    );
+    for ((texture, painted), path) in cube.faces.iter().zip(faces).zip(&cube.sources) {
+        texture_matches(path, &texture.mips[0].data, painted, false)?;
     }
     Ok(())
 }

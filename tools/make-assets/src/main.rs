@@ -10,7 +10,7 @@
 //! the files already written there. See `docs/assets.md`.
 //!
 //! Modules: `noise` (seeded PRNG and value noise), `mesh` and `shapes` (geometry), `paint`
-//! (textures), `cockpit` and `world` (the assets), `export` (OBJ/MTL/PNG writers), `check`
+//! (textures), `cockpit` and `world` (the assets), `sky` (the skybox cubemap), `export` (OBJ/MTL/PNG writers), `check`
 //! (read back with `engine::assets`), `preview` (drawn with `engine::render`).
 
 mod check;
@@ -21,6 +21,7 @@ mod noise;
 mod paint;
 mod preview;
 mod shapes;
+mod sky;
 mod world;
 
 use std::path::{Path, PathBuf};
@@ -116,8 +117,31 @@ fn generate(assets: &Path) -> Result<()> {
         check::written_set(obj, set)?;
         println!("  checked with the engine's importer");
     }
+    total += generate_sky(&assets.join("skybox"))?;
     println!("total {:.2} MB", total as f64 / 1e6);
     Ok(())
+}
+
+/// Writes the skybox's six faces into `dir` and checks them with the engine's cubemap loader.
+/// Returns the bytes written.
+fn generate_sky(dir: &Path) -> Result<u64> {
+    let faces = sky::faces(sky::FACE_SIZE, sky::SEED);
+    println!(
+        "skybox: six {0}x{0} faces, seed {1}",
+        sky::FACE_SIZE,
+        sky::SEED
+    );
+    let mut total = 0;
+    for (face, image) in engine::assets::CubeFace::ALL.iter().zip(&faces) {
+        let path = dir.join(face.file_name());
+        let bytes = export::png_bytes(image, false)?;
+        export::atomic_write(&path, &bytes)?;
+        total += bytes.len() as u64;
+        println!("  {:>9} bytes  {}", bytes.len(), path.display());
+    }
+    check::written_sky(dir, &faces)?;
+    println!("  checked with the engine's cubemap loader");
+    Ok(total)
 }
 
 fn save_preview(image: &image::RgbaImage, out: &Path) -> Result<()> {

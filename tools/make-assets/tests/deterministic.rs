@@ -1,4 +1,4 @@
-//! The generator's output is byte-for-byte deterministic: two runs into two empty folders write
+//! The generator's output (meshes, textures, skybox faces) is byte-for-byte deterministic: two runs into two empty folders write
 //! the same files with the same bytes, and those are exactly the files committed under
 //! `assets/` (so the committed assets are what the generator makes today).
 #![allow(clippy::unwrap_used)]
@@ -42,6 +42,10 @@ fn generate_into(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
         6,
         "every one of the six sets is read back by the engine: {stdout}"
     );
+    assert!(
+        stdout.contains("checked with the engine's cubemap loader"),
+        "the skybox is read back by the engine: {stdout}"
+    );
     files_under(dir)
 }
 
@@ -57,8 +61,8 @@ fn two_runs_write_identical_bytes_and_reproduce_the_committed_assets() {
     );
     assert_eq!(
         first.len(),
-        30,
-        "six sets of five files: {:?}",
+        36,
+        "six sets of five files and six skybox faces: {:?}",
         first.keys()
     );
     for (path, bytes) in &first {
