@@ -135,6 +135,36 @@ fn a_face_edge_shows_no_seam() -> Result<()> {
             worst <= 4,
             "looking {forward}: neighbouring pixels jump by {worst}/255 (a seam)"
         );
+        // Every pixel shows the colour of its own ray's direction: the GPU's cube sampling
+        // and the engine's direction-per-texel mapping (which painted the faces) agree.
+        let cam = app
+            .world_mut()
+            .query::<(&Camera, &Transform)>()
+            .iter(app.world())
+            .map(|(c, t)| (*c, t.rotation))
+            .next();
+        let Some((camera, rotation)) = cam else {
+            anyhow::bail!("no camera");
+        };
+        let tan = (camera.fov_y_radians * 0.5).tan();
+        let aspect = camera.aspect;
+        let mut off = 0;
+        for y in (0..H).step_by(7) {
+            for x in (0..W).step_by(7) {
+                let ndc_x = (x as f32 + 0.5) / W as f32 * 2.0 - 1.0;
+                let ndc_y = 1.0 - (y as f32 + 0.5) / H as f32 * 2.0;
+                let d = (rotation * Vec3::new(ndc_x * tan * aspect, ndc_y * tan, 1.0)).normalize();
+                let want = [d.x, d.y, d.z, 1.0].map(|v| ((v * 0.5 + 0.5) * 255.0).round() as u8);
+                let got = img.get_pixel(x, y).0;
+                if differs(got, want) > 6 {
+                    off += 1;
+                }
+            }
+        }
+        ensure!(
+            off == 0,
+            "looking {forward}: {off} sampled pixels do not show their ray's direction colour"
+        );
     }
     Ok(())
 }
