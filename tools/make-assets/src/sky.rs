@@ -232,16 +232,16 @@ mod tests {
 
     #[test]
     fn there_are_stars_and_mostly_black_sky() {
-        let faces = faces(128, SEED);
+        let faces = faces(FACE_SIZE, SEED);
         let texels: Vec<&image::Rgba<u8>> = faces.iter().flat_map(|f| f.pixels()).collect();
         let bright = texels.iter().filter(|p| p.0[0] > 200).count();
         let dark = texels
             .iter()
-            .filter(|p| p.0[..3].iter().all(|&c| c < 40))
+            .filter(|p| p.0[..3].iter().all(|&c| c < 64))
             .count();
-        assert!(bright > 20, "only {bright} bright star texels");
+        assert!(bright > 200, "only {bright} bright star texels");
         assert!(
-            dark * 10 > texels.len() * 8,
+            dark * 10 > texels.len() * 9,
             "only {dark} of {} texels are dark",
             texels.len()
         );
