@@ -87,7 +87,7 @@ pub enum SceneError {
         line: usize,
         /// Why; names the face file.
         #[source]
-        source: CubemapError,
+        source: Box<CubemapError>,
     },
     /// A model given to [`spawn_model`](super::spawn_model) could not be loaded.
     #[error(transparent)]

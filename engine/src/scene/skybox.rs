@@ -30,7 +30,7 @@ pub(crate) fn load(
     load_cubemap_folder(dir, limit).map_err(|source| SceneError::Skybox {
         path: scene.to_path_buf(),
         line: line_of(text, "skybox"),
-        source,
+        source: Box::new(source),
     })
 }
 
