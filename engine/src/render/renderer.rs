@@ -444,8 +444,12 @@ impl Renderer {
         };
         let camera_present = batches.camera.is_some();
         let camera = batches.camera;
-        self.skybox
-            .prepare(&self.ctx, world, camera.as_ref(), target.format, samples);
+        if self
+            .skybox
+            .prepare(&self.ctx, world, camera.as_ref(), target.format, samples)
+        {
+            self.log_gpu_assets();
+        }
         let Some(batches) = world.get_resource::<RenderBatches>() else {
             return Err(RenderError::MissingRenderPlugin);
         };
@@ -747,16 +751,22 @@ impl Renderer {
             }
         }
         self.trim_heap = super::heap::TRIM_FRAMES;
+        self.log_gpu_assets();
+    }
+
+    /// Logs what is held on the GPU (after uploads), at `info`.
+    fn log_gpu_assets(&self) {
         let held = self.gpu_assets();
         log::info!(
             "GPU assets: {} meshes ({:.1} MB), {} textures ({:.1} MB), {} texture sets, {} \
-             material slots; {:.1} MB in all",
+             material slots, skybox {:.1} MB; {:.1} MB in all",
             held.meshes,
             held.mesh_bytes as f64 / 1e6,
             held.textures,
             held.texture_bytes as f64 / 1e6,
             held.texture_sets,
             held.material_slots,
+            held.skybox_bytes as f64 / 1e6,
             held.total_bytes() as f64 / 1e6
         );
     }

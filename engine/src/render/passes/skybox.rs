@@ -178,7 +178,7 @@ impl SkyboxPass {
     /// the handle or generation changed, dropping the old copy; dropping it when the resource
     /// is gone), builds the pipeline for `format`/`samples` on first use and writes the
     /// uniform for `camera`. Reads [`Skybox`] and [`Assets<CubemapData>`]; releases the CPU
-    /// texels of what it uploads.
+    /// texels of what it uploads. Returns whether it uploaded a cubemap.
     pub fn prepare(
         &mut self,
         ctx: &GpuContext,
@@ -186,11 +186,11 @@ impl SkyboxPass {
         camera: Option<&CameraView>,
         format: wgpu::TextureFormat,
         samples: u32,
-    ) {
+    ) -> bool {
         self.active = false;
         let Some(sky) = world.get_resource::<Skybox>().copied() else {
             self.resident = None;
-            return;
+            return false;
         };
         let generation = world
             .get_resource::<Assets<CubemapData>>()
@@ -198,7 +198,7 @@ impl SkyboxPass {
         let Some(generation) = generation else {
             // The cubemap left its store: nothing to draw, nothing to keep.
             self.resident = None;
-            return;
+            return false;
         };
         let current = self
             .resident
@@ -207,16 +207,18 @@ impl SkyboxPass {
         if !current {
             self.upload(ctx, world, sky.cubemap, generation);
         }
+        let uploaded = !current && self.resident.is_some();
         let Some(camera) = camera else {
-            return;
+            return uploaded;
         };
         if self.resident.is_none() || self.pipeline(&ctx.device, format, samples).is_none() {
-            return;
+            return uploaded;
         }
         let uniform = SkyUniform::from_view(camera);
         ctx.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
         self.active = true;
+        uploaded
     }
 
     /// The draw for this frame, when [`Self::prepare`] found a sky to draw.
@@ -255,15 +257,8 @@ impl SkyboxPass {
             }
             return;
         }
-        let resident = self.upload_cube(ctx, cube, handle, generation);
+        self.resident = self.upload_cube(ctx, cube, handle, generation);
         cube.release_cpu_data();
-        log::info!(
-            "GPU skybox: {}x{} faces, {:.1} MB",
-            resident.as_ref().map_or(0, |_| cube.size),
-            resident.as_ref().map_or(0, |_| cube.size),
-            resident.as_ref().map_or(0, |r| r.bytes) as f64 / 1e6
-        );
-        self.resident = resident;
     }
 
     fn upload_cube(
