@@ -2,6 +2,7 @@
 //! records into a `&mut CommandEncoder`.
 pub mod cockpit;
 pub mod hud;
+pub mod skybox;
 pub mod world;
 
 use super::gpu_mesh::GpuMesh;
