@@ -262,6 +262,7 @@ impl Plugin for CombatPlugin {
     fn build(&self, app: &mut App) {
         app.add_plugins(CollisionPlugin)
             .init_resource::<CombatState>()
+            .init_resource::<CombatMeshes>()
             .add_systems(
                 Update,
                 (

@@ -256,3 +256,22 @@ fn reloading_restarts_the_round_keeps_the_camera_and_a_broken_section_changes_no
     assert_eq!(state(&app), before, "the round goes on");
     assert!(app.world().contains_resource::<CombatRules>());
 }
+
+#[test]
+fn a_scene_without_a_game_section_is_a_peaceful_flight() {
+    let dir = std::env::temp_dir().join(format!("combat-peace-{}", std::process::id()));
+    let _ = std::fs::create_dir_all(&dir);
+    let path = dir.join("scene.ron");
+    let written = std::fs::write(&path, "(camera: (position: (0, 0, 0)), entities: [])");
+    assert!(written.is_ok());
+    let mut app = app(&path);
+    press(&mut app, MouseButton::Left, ButtonState::Pressed);
+    run(&mut app, 10);
+    assert_eq!(crate::combat::round_state(app.world()), None);
+    let world = app.world_mut();
+    assert_eq!(
+        world.query::<&Projectile>().iter(world).count(),
+        0,
+        "no guns"
+    );
+}
