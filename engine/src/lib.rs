@@ -5,8 +5,10 @@ pub mod camera;
 pub mod collision;
 pub mod flight;
 pub mod input;
+pub mod particles;
 pub mod render;
 pub mod scene;
+pub mod sprite;
 pub mod transform;
 #[cfg(feature = "window")]
 pub mod window;

@@ -77,7 +77,10 @@ pub enum RenderSystems {
 }
 
 /// Adds the render resources (lights, clear colour, debug view, stats, shader status, mesh and
-/// texture assets) and the extraction system. The GPU side is the [`Renderer`] the caller owns.
+/// texture assets) and the extraction system, with the sprite and particle plugins
+/// ([`SpritePlugin`](crate::sprite::SpritePlugin),
+/// [`ParticlePlugin`](crate::particles::ParticlePlugin)) whose draw list the renderer's sprite
+/// pass draws. The GPU side is the [`Renderer`] the caller owns.
 #[derive(Debug, Default, Clone, Copy)]
 pub struct RenderPlugin;
 
@@ -97,6 +100,10 @@ impl Plugin for RenderPlugin {
             .add_systems(
                 Render,
                 extract_render_batches.in_set(RenderSystems::Extract),
-            );
+            )
+            .add_plugins((
+                crate::sprite::SpritePlugin,
+                crate::particles::ParticlePlugin,
+            ));
     }
 }

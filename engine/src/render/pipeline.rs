@@ -439,7 +439,7 @@ fn display_name(dir: Option<&Path>, file: &str) -> String {
 
 /// Creates a shader module inside a validation error scope and turns compilation messages into
 /// a [`ShaderError`] with line and column.
-fn create_module(
+pub(crate) fn create_module(
     device: &wgpu::Device,
     name: &str,
     source: &str,

@@ -1,6 +1,6 @@
 //! The frame: extract (done by [`extract_render_batches`](super::extract_render_batches) in the
 //! `Render` schedule) -> prepare (uploads, material constants, grow-only instance buffer) ->
-//! encode (world pass, cockpit pass) into a `&TextureView` the caller hands in, window and
+//! encode (world pass, sprite pass, cockpit pass) into a `&TextureView` the caller hands in, window and
 //! offscreen alike.
 //!
 //! GPU copies of assets are live: meshes and textures are keyed by handle and
@@ -25,6 +25,7 @@ use super::resources::{
 };
 use super::texture::GpuTexture;
 use crate::assets::{Assets, Handle, MeshData, TextureData};
+use crate::sprite::SpriteBatches;
 use bevy_ecs::world::World;
 use std::collections::{HashMap, HashSet};
 use std::path::PathBuf;
@@ -137,6 +138,9 @@ pub struct Renderer {
     instance_buffer: Option<wgpu::Buffer>,
     instance_capacity: u64,
     targets: Option<FrameTargets>,
+    /// Sprites and particles: pipelines, instances, texture bind groups (textures are
+    /// `textures`, shared with materials).
+    sprites: passes::sprites::SpritePass,
     reported_generation: u64,
     reported_errors: usize,
 }
@@ -217,6 +221,7 @@ impl Renderer {
         let align = u64::from(device.limits().min_uniform_buffer_offset_alignment.max(1));
         let stride = (size_of::<MaterialUniform>() as u64).div_ceil(align) * align;
         let material_slots = MaterialSlots::new(device, &layouts.constants, 16, stride);
+        let sprites = passes::sprites::SpritePass::new(device)?;
         Ok(Self {
             ctx: ctx.clone(),
             config,
@@ -239,6 +244,7 @@ impl Renderer {
             instance_buffer: None,
             instance_capacity: 0,
             targets: None,
+            sprites,
             reported_generation: 0,
             reported_errors: usize::MAX,
         })
@@ -264,6 +270,15 @@ impl Renderer {
     /// The instance buffer's capacity, in instances (it only grows).
     pub fn instance_capacity(&self) -> u64 {
         self.instance_capacity
+    }
+
+    /// The sprite pass's instance buffer capacity (grow-only) and texture bind groups held:
+    /// both stay bounded however the sprites change.
+    pub fn sprite_resources(&self) -> (u64, usize) {
+        (
+            self.sprites.instance_capacity(),
+            self.sprites.bind_group_count(),
+        )
     }
 
     /// What this renderer holds on the GPU for the scene's assets now (also written to the
@@ -376,6 +391,12 @@ impl Renderer {
                 self.ctx.queue.write_buffer(buffer, 0, instances);
             }
         }
+        self.sprites.prepare(
+            &self.ctx.device,
+            &self.ctx.queue,
+            world.get_resource::<SpriteBatches>(),
+            batches.camera.as_ref(),
+        );
         let prepared = PreparedFrame {
             batches: batches.batches.len() as u32,
             instances: count as u32,
@@ -519,6 +540,29 @@ impl Renderer {
         };
         let mut draw_calls =
             passes::world::record(encoder, color, &targets.depth, clear, inputs, &world_items);
+        if let Some(sprites) = world
+            .get_resource::<SpriteBatches>()
+            .filter(|_| camera_present)
+        {
+            let texture_assets = world.get_resource::<Assets<TextureData>>();
+            let textures = &self.textures;
+            let resolve = |h: Handle<TextureData>| {
+                let r = textures.get(&h)?;
+                (texture_assets.and_then(|a| a.generation(h)) == Some(r.generation))
+                    .then_some(((h.index(), r.generation), &r.gpu.view))
+            };
+            draw_calls += self.sprites.record(
+                &self.ctx.device,
+                encoder,
+                color,
+                &targets.depth,
+                (target.format, samples),
+                &sprites.draws,
+                &resolve,
+                &self.white.view,
+                self.frame,
+            );
+        }
         draw_calls +=
             passes::cockpit::record(encoder, color, &targets.depth, inputs, &cockpit_items);
         let encode = encode_start.elapsed();
@@ -612,17 +656,28 @@ impl Renderer {
             }
             let m = &batch.material;
             for t in [m.diffuse, m.specular, m.glow].into_iter().flatten() {
-                let generation = texture_assets.and_then(|a| a.generation(t));
-                match (self.textures.get_mut(&t), generation) {
-                    (Some(r), Some(g)) if r.generation == g => r.last_used = frame,
-                    (_, Some(_)) => {
-                        if !self.pending_textures.contains(&t) {
-                            self.pending_textures.push(t);
-                        }
-                    }
-                    (_, None) => {}
+                self.mark_texture(t, texture_assets);
+            }
+        }
+        if let Some(sprites) = world.get_resource::<SpriteBatches>() {
+            for t in sprites.textures() {
+                self.mark_texture(t, texture_assets);
+            }
+        }
+    }
+
+    /// Marks texture `t` used this frame, or pending when it has no GPU copy of its current
+    /// generation.
+    fn mark_texture(&mut self, t: Handle<TextureData>, assets: Option<&Assets<TextureData>>) {
+        let generation = assets.and_then(|a| a.generation(t));
+        match (self.textures.get_mut(&t), generation) {
+            (Some(r), Some(g)) if r.generation == g => r.last_used = self.frame,
+            (_, Some(_)) => {
+                if !self.pending_textures.contains(&t) {
+                    self.pending_textures.push(t);
                 }
             }
+            (_, None) => {}
         }
     }
 
@@ -724,6 +779,7 @@ impl Renderer {
                     let index = h.index();
                     self.texture_sets
                         .retain(|key, _| key.iter().all(|&(i, _)| i != index));
+                    self.sprites.forget_texture(index);
                 }
             }
         }
@@ -839,6 +895,10 @@ impl Renderer {
                 used_textures.insert(t);
             }
         }
+        let mut sprites = world.query::<&crate::sprite::Sprite>();
+        used_textures.extend(sprites.iter(world).filter_map(|s| s.texture));
+        let mut emitters = world.query::<&crate::particles::ParticleEmitter>();
+        used_textures.extend(emitters.iter(world).filter_map(|e| e.texture));
         let mesh_assets = world.get_resource::<Assets<MeshData>>();
         self.meshes.retain(|h, r| {
             let Some(asset) = mesh_assets.and_then(|a| a.get(*h)) else {
@@ -865,6 +925,12 @@ impl Renderer {
                             .iter()
                             .any(|(h, t)| h.index() == i && t.generation == g)
                 })
+        });
+        self.sprites.retain_bind_groups(|(i, g), last_used| {
+            frame.saturating_sub(last_used) < SWEEP_INTERVAL
+                && textures
+                    .iter()
+                    .any(|(h, t)| h.index() == i && t.generation == g)
         });
         self.warned_released.clear();
     }

@@ -158,6 +158,9 @@ pub struct FrameStats {
     pub instances: u32,
     /// Triangles drawn, over all instances.
     pub triangles: u64,
+    /// Sprite and particle instances laid out for the sprite pass (written by
+    /// `sprite::finish_sprites`).
+    pub sprites: u32,
     /// CPU time of extraction and batching.
     pub extract: Duration,
     /// CPU time of uploads (meshes, textures, materials, instances, uniforms).

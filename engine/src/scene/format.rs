@@ -26,6 +26,12 @@ pub struct SceneFile {
     /// Many unnamed copies of a few meshes, placed at random in a spherical shell.
     #[serde(default)]
     pub scatter: Vec<ScatterDesc>,
+    /// Camera-facing sprites.
+    #[serde(default)]
+    pub sprites: Vec<super::effects::SpriteDesc>,
+    /// Particle emitters.
+    #[serde(default)]
+    pub emitters: Vec<super::effects::EmitterDesc>,
 }
 
 fn default_ambient() -> [f32; 3] {

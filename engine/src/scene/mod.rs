@@ -9,6 +9,7 @@
 //! stores and [`hot_reload`] in `PreUpdate`, which swaps in meshes, MTL materials and textures
 //! edited on disk.
 mod components;
+mod effects;
 mod error;
 mod format;
 mod reload;
@@ -18,6 +19,7 @@ pub use components::{
     FALLBACK_MAX_TEXTURE_DIMENSION, MaterialOverrides, ModelCache, ModelPart, PlayerCamera,
     SceneEntity, SceneInfo, TextureLimits,
 };
+pub use effects::{BlendDesc, EmitterDesc, MAX_SCENE_PARTICLES, SheetDesc, SpriteDesc};
 pub use error::{ModelError, ReloadError, SceneError};
 pub use format::{
     CameraDesc, EntityDesc, Layer, MaterialDesc, ScatterDesc, SceneFile, SunDesc, TransformDesc,

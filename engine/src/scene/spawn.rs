@@ -55,6 +55,7 @@ pub struct PreparedScene {
     path: PathBuf,
     file: SceneFile,
     plans: Vec<Plan>,
+    effects: Vec<super::effects::EffectPlan>,
     warnings: Vec<String>,
 }
 
@@ -93,11 +94,21 @@ pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, Sc
     for scatter in &file.scatter {
         loader.plan_scatter(scatter, &mut plans)?;
     }
-    let warnings = loader.warnings;
+    let mut warnings = loader.warnings;
+    let dir = loader.dir;
+    let cx = super::effects::EffectContext {
+        scene_path: path,
+        text: &text,
+        dir: &dir,
+        by_name: &by_name,
+    };
+    let effects =
+        super::effects::plan_effects(world, &cx, &file.sprites, &file.emitters, &mut warnings)?;
     Ok(PreparedScene {
         path: path.to_path_buf(),
         file,
         plans,
+        effects,
         warnings,
     })
 }
@@ -149,6 +160,9 @@ pub fn apply_scene(world: &mut World, scene: PreparedScene) -> Entity {
             e.insert(ChildOf(parent));
         }
     }
+    count += super::effects::spawn_effects(world, &scene.effects, camera_entity, |i| {
+        ids.get(i).copied()
+    });
     apply_lights(world, &scene.file);
     world.insert_resource(SceneInfo {
         path: scene.path.clone(),

@@ -10,7 +10,7 @@
 //! the files already written there. See `docs/assets.md`.
 //!
 //! Modules: `noise` (seeded PRNG and value noise), `mesh` and `shapes` (geometry), `paint`
-//! (textures), `cockpit` and `world` (the assets), `export` (OBJ/MTL/PNG writers), `check`
+//! (textures), `cockpit` and `world` (the assets), `sprites` (glow and explosion sheet), `export` (OBJ/MTL/PNG writers), `check`
 //! (read back with `engine::assets`), `preview` (drawn with `engine::render`).
 
 mod check;
@@ -21,6 +21,7 @@ mod noise;
 mod paint;
 mod preview;
 mod shapes;
+mod sprites;
 mod world;
 
 use std::path::{Path, PathBuf};
@@ -115,6 +116,11 @@ fn generate(assets: &Path) -> Result<()> {
         let obj = written.first().context("no OBJ written")?;
         check::written_set(obj, set)?;
         println!("  checked with the engine's importer");
+    }
+    for path in sprites::write(&assets.join("sprites"))? {
+        let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        total += size;
+        println!("  {:>9} bytes  {}", size, path.display());
     }
     println!("total {:.2} MB", total as f64 / 1e6);
     Ok(())

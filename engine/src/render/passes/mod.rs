@@ -1,6 +1,7 @@
 //! The render passes, one file each. A pass takes its targets and resources as arguments and
 //! records into a `&mut CommandEncoder`.
 pub mod cockpit;
+pub mod sprites;
 pub mod world;
 
 use super::gpu_mesh::GpuMesh;

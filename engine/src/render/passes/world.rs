@@ -1,4 +1,5 @@
-//! The world pass: clears colour and depth, draws the world layer.
+//! The world pass: clears colour and depth, draws the world layer. Its depth is stored for the
+//! sprite pass that follows.
 use super::{ColorTarget, DrawItem, PassInputs, draw};
 
 /// Records the world pass. With MSAA the colour is stored unresolved for the cockpit pass,
@@ -26,7 +27,7 @@ pub fn record(
             view: depth,
             depth_ops: Some(wgpu::Operations {
                 load: wgpu::LoadOp::Clear(1.0),
-                store: wgpu::StoreOp::Discard,
+                store: wgpu::StoreOp::Store,
             }),
             stencil_ops: None,
         }),

@@ -1,0 +1,444 @@
+//! The sprite pass: after the opaque world pass, before the cockpit pass. Draws the
+//! [`SpriteBatches`] of the frame as camera-facing quads expanded in the vertex shader from
+//! one [`SpriteInstance`] each, depth-tested against the world's depth without writing it;
+//! one instanced draw per [`SpriteDraw`] (alpha runs back to front, then additive per
+//! texture). With MSAA it keeps the colour unresolved for the cockpit pass, which resolves.
+//!
+//! GPU state kept between frames, all bounded: the pipelines (one per target format, sample
+//! count and blend mode), a grow-only instance buffer, and one texture bind group per
+//! resident texture generation drawn recently (textures themselves are the renderer's, shared
+//! with materials). [`SpritePass::retain_bind_groups`] drops bind groups of textures the
+//! renderer freed or replaced.
+use super::ColorTarget;
+use crate::camera::CameraView;
+use crate::render::pipeline::{DEPTH_FORMAT, create_module};
+use crate::render::resources::ShaderError;
+use crate::sprite::{SpriteBatches, SpriteBlend, SpriteDraw, SpriteInstance};
+use std::collections::HashMap;
+
+/// The sprite shader, embedded.
+pub const SPRITE_WGSL: &str = include_str!("../../../../shaders/sprite.wgsl");
+
+/// Bind group 0 of the sprite shader. Same field order as `SpriteFrame` in
+/// `shaders/sprite.wgsl`.
+#[repr(C)]
+#[derive(Debug, Clone, Copy, bytemuck::Pod, bytemuck::Zeroable)]
+pub struct SpriteFrameUniform {
+    /// `clip_from_view × view_from_world`.
+    pub clip_from_world: [[f32; 4]; 4],
+    /// xyz: the camera's right axis (world); w: 0 (padding).
+    pub camera_right: [f32; 4],
+    /// xyz: the camera's up axis (world); w: 0 (padding).
+    pub camera_up: [f32; 4],
+}
+
+const _: () = assert!(size_of::<SpriteFrameUniform>() == 96);
+
+/// Vertex attributes of [`SpriteInstance`], locations 0..=4.
+pub const SPRITE_ATTRIBUTES: [wgpu::VertexAttribute; 5] = wgpu::vertex_attr_array![
+    0 => Float32x3, 1 => Float32, 2 => Float32x2, 3 => Float32x4, 4 => Float32x4
+];
+
+/// A texture as the pass binds it: the renderer's (handle index, generation), or the white
+/// fallback for untextured sprites.
+pub type SpriteTextureKey = (u32, u32);
+
+/// The key of the white fallback.
+pub const WHITE_KEY: SpriteTextureKey = (u32::MAX, 0);
+
+#[derive(Debug)]
+struct CachedBindGroup {
+    bind_group: wgpu::BindGroup,
+    last_used: u64,
+}
+
+/// The sprite pass's pipelines and buffers. Owned by the renderer.
+#[derive(Debug)]
+pub struct SpritePass {
+    module: wgpu::ShaderModule,
+    texture_layout: wgpu::BindGroupLayout,
+    layout: wgpu::PipelineLayout,
+    pipelines: HashMap<(wgpu::TextureFormat, u32, SpriteBlend), Option<wgpu::RenderPipeline>>,
+    uniform: wgpu::Buffer,
+    frame_bind_group: wgpu::BindGroup,
+    sampler: wgpu::Sampler,
+    instances: Option<wgpu::Buffer>,
+    capacity: u64,
+    /// Instances written by the last `prepare`.
+    count: u32,
+    bind_groups: HashMap<SpriteTextureKey, CachedBindGroup>,
+    /// Pipeline build errors, logged once each.
+    pub errors: Vec<ShaderError>,
+}
+
+impl SpritePass {
+    /// Creates the shader module, layouts, uniform and sampler.
+    pub fn new(device: &wgpu::Device) -> Result<Self, ShaderError> {
+        let module = create_module(device, "<embedded>/sprite.wgsl", SPRITE_WGSL)?;
+        let frame_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sprite frame bind group layout"),
+            entries: &[wgpu::BindGroupLayoutEntry {
+                binding: 0,
+                visibility: wgpu::ShaderStages::VERTEX,
+                ty: wgpu::BindingType::Buffer {
+                    ty: wgpu::BufferBindingType::Uniform,
+                    has_dynamic_offset: false,
+                    min_binding_size: wgpu::BufferSize::new(size_of::<SpriteFrameUniform>() as u64),
+                },
+                count: None,
+            }],
+        });
+        let texture_layout = device.create_bind_group_layout(&wgpu::BindGroupLayoutDescriptor {
+            label: Some("sprite texture bind group layout"),
+            entries: &[
+                wgpu::BindGroupLayoutEntry {
+                    binding: 0,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Texture {
+                        sample_type: wgpu::TextureSampleType::Float { filterable: true },
+                        view_dimension: wgpu::TextureViewDimension::D2,
+                        multisampled: false,
+                    },
+                    count: None,
+                },
+                wgpu::BindGroupLayoutEntry {
+                    binding: 1,
+                    visibility: wgpu::ShaderStages::FRAGMENT,
+                    ty: wgpu::BindingType::Sampler(wgpu::SamplerBindingType::Filtering),
+                    count: None,
+                },
+            ],
+        });
+        let layout = device.create_pipeline_layout(&wgpu::PipelineLayoutDescriptor {
+            label: Some("sprite pipeline layout"),
+            bind_group_layouts: &[Some(&frame_layout), Some(&texture_layout)],
+            immediate_size: 0,
+        });
+        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("sprite frame uniform"),
+            size: size_of::<SpriteFrameUniform>() as u64,
+            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+            mapped_at_creation: false,
+        });
+        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("sprite frame bind group"),
+            layout: &frame_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            }],
+        });
+        // Clamped: a sheet cell at the edge must not bleed in the opposite edge's texels.
+        let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
+            label: Some("sprite sampler"),
+            address_mode_u: wgpu::AddressMode::ClampToEdge,
+            address_mode_v: wgpu::AddressMode::ClampToEdge,
+            address_mode_w: wgpu::AddressMode::ClampToEdge,
+            mag_filter: wgpu::FilterMode::Linear,
+            min_filter: wgpu::FilterMode::Linear,
+            mipmap_filter: wgpu::MipmapFilterMode::Linear,
+            ..Default::default()
+        });
+        Ok(Self {
+            module,
+            texture_layout,
+            layout,
+            pipelines: HashMap::new(),
+            uniform,
+            frame_bind_group,
+            sampler,
+            instances: None,
+            capacity: 0,
+            count: 0,
+            bind_groups: HashMap::new(),
+            errors: Vec::new(),
+        })
+    }
+
+    /// The instance buffer's capacity, in instances (it only grows).
+    pub fn instance_capacity(&self) -> u64 {
+        self.capacity
+    }
+
+    /// Texture bind groups held.
+    pub fn bind_group_count(&self) -> usize {
+        self.bind_groups.len()
+    }
+
+    /// Queues this frame's camera axes and instances (growing the instance buffer to the
+    /// next power of two when they do not fit). Nothing is written without a camera.
+    pub fn prepare(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        batches: Option<&SpriteBatches>,
+        camera: Option<&CameraView>,
+    ) {
+        self.count = 0;
+        let (Some(batches), Some(camera)) = (batches, camera) else {
+            return;
+        };
+        let count = batches.instances.len() as u64;
+        if count == 0 {
+            return;
+        }
+        let uniform = SpriteFrameUniform {
+            clip_from_world: camera.clip_from_world.to_cols_array_2d(),
+            camera_right: camera.world_from_view.x_axis.to_array(),
+            camera_up: camera.world_from_view.y_axis.to_array(),
+        };
+        queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
+        if count > self.capacity {
+            let capacity = count.next_power_of_two().max(256);
+            self.instances = Some(device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some("sprite instance buffer"),
+                size: capacity * size_of::<SpriteInstance>() as u64,
+                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
+                mapped_at_creation: false,
+            }));
+            self.capacity = capacity;
+        }
+        if let Some(buffer) = &self.instances {
+            queue.write_buffer(buffer, 0, bytemuck::cast_slice(&batches.instances));
+            self.count = count as u32;
+        }
+    }
+
+    fn pipeline(
+        &mut self,
+        device: &wgpu::Device,
+        format: wgpu::TextureFormat,
+        samples: u32,
+        blend: SpriteBlend,
+    ) {
+        let key = (format, samples, blend);
+        if self.pipelines.contains_key(&key) {
+            return;
+        }
+        let built = build_pipeline(device, &self.layout, &self.module, key);
+        let pipeline = match built {
+            Ok(p) => Some(p),
+            Err(message) => {
+                let e = ShaderError {
+                    file: "<embedded>/sprite.wgsl".to_owned(),
+                    line: 0,
+                    column: 0,
+                    message,
+                };
+                log::error!("{e}");
+                self.errors.push(e);
+                None
+            }
+        };
+        self.pipelines.insert(key, pipeline);
+    }
+
+    /// Records the sprite pass into `encoder` (nothing when there is nothing prepared):
+    /// loads `color` and `depth` (the world pass's), draws every [`SpriteDraw`] whose texture
+    /// `resolve` finds (a texture not resident this frame is skipped; `None` draws with
+    /// `white`). `frame` is the renderer's frame counter (for the bind group sweep). Returns
+    /// the draw calls.
+    #[allow(clippy::too_many_arguments)]
+    pub fn record<'t>(
+        &mut self,
+        device: &wgpu::Device,
+        encoder: &mut wgpu::CommandEncoder,
+        color: ColorTarget<'_>,
+        depth: &wgpu::TextureView,
+        target: (wgpu::TextureFormat, u32),
+        draws: &[SpriteDraw],
+        resolve: &dyn Fn(
+            crate::assets::Handle<crate::assets::TextureData>,
+        ) -> Option<(SpriteTextureKey, &'t wgpu::TextureView)>,
+        white: &wgpu::TextureView,
+        frame: u64,
+    ) -> u32 {
+        if self.count == 0 || draws.is_empty() {
+            return 0;
+        }
+        let (format, samples) = target;
+        // 1. Pipelines and bind groups, before the pass borrows them.
+        let mut keys: Vec<Option<SpriteTextureKey>> = Vec::with_capacity(draws.len());
+        for draw in draws {
+            self.pipeline(device, format, samples, draw.blend);
+            let found = match draw.texture {
+                None => Some((WHITE_KEY, white)),
+                Some(h) => resolve(h),
+            };
+            let Some((key, view)) = found else {
+                keys.push(None);
+                continue;
+            };
+            let entry = self
+                .bind_groups
+                .entry(key)
+                .or_insert_with(|| CachedBindGroup {
+                    bind_group: device.create_bind_group(&wgpu::BindGroupDescriptor {
+                        label: Some("sprite texture bind group"),
+                        layout: &self.texture_layout,
+                        entries: &[
+                            wgpu::BindGroupEntry {
+                                binding: 0,
+                                resource: wgpu::BindingResource::TextureView(view),
+                            },
+                            wgpu::BindGroupEntry {
+                                binding: 1,
+                                resource: wgpu::BindingResource::Sampler(&self.sampler),
+                            },
+                        ],
+                    }),
+                    last_used: frame,
+                });
+            entry.last_used = frame;
+            keys.push(Some(key));
+        }
+        let Some(instances) = self.instances.as_ref() else {
+            return 0;
+        };
+        // 2. The pass.
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("sprite pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: color.view,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: depth,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_bind_group(0, &self.frame_bind_group, &[]);
+        pass.set_vertex_buffer(0, instances.slice(..));
+        let mut calls = 0;
+        let mut last_blend = None;
+        for (draw, key) in draws.iter().zip(&keys) {
+            let range = draw.instances.start..draw.instances.end.min(self.count);
+            let (Some(key), false) = (key, range.is_empty()) else {
+                continue;
+            };
+            let (Some(Some(pipeline)), Some(group)) = (
+                self.pipelines.get(&(format, samples, draw.blend)),
+                self.bind_groups.get(key),
+            ) else {
+                continue;
+            };
+            if last_blend != Some(draw.blend) {
+                pass.set_pipeline(pipeline);
+                last_blend = Some(draw.blend);
+            }
+            pass.set_bind_group(1, &group.bind_group, &[]);
+            pass.draw(0..6, range);
+            calls += 1;
+        }
+        calls
+    }
+
+    /// Keeps the texture bind groups for which `keep(key, last_used)` holds (the renderer
+    /// keeps those of textures still resident at the same generation, drawn recently).
+    pub fn retain_bind_groups(&mut self, keep: impl Fn(SpriteTextureKey, u64) -> bool) {
+        self.bind_groups
+            .retain(|&key, cached| key == WHITE_KEY || keep(key, cached.last_used));
+    }
+
+    /// Drops the bind groups of every generation of the texture at handle index `index`
+    /// (it was replaced or freed).
+    pub fn forget_texture(&mut self, index: u32) {
+        self.bind_groups.retain(|&(i, _), _| i != index);
+    }
+}
+
+fn build_pipeline(
+    device: &wgpu::Device,
+    layout: &wgpu::PipelineLayout,
+    module: &wgpu::ShaderModule,
+    (format, samples, blend): (wgpu::TextureFormat, u32, SpriteBlend),
+) -> Result<wgpu::RenderPipeline, String> {
+    let label = format!("sprite pipeline ({format:?}, {samples}x, {blend:?})");
+    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
+    let blend_state = match blend {
+        SpriteBlend::Alpha => wgpu::BlendState::ALPHA_BLENDING,
+        SpriteBlend::Additive => wgpu::BlendState {
+            color: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::SrcAlpha,
+                dst_factor: wgpu::BlendFactor::One,
+                operation: wgpu::BlendOperation::Add,
+            },
+            alpha: wgpu::BlendComponent {
+                src_factor: wgpu::BlendFactor::Zero,
+                dst_factor: wgpu::BlendFactor::One,
+                operation: wgpu::BlendOperation::Add,
+            },
+        },
+    };
+    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some(&label),
+        layout: Some(layout),
+        vertex: wgpu::VertexState {
+            module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<SpriteInstance>() as wgpu::BufferAddress,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &SPRITE_ATTRIBUTES,
+            })],
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            // Quads face the camera either way round after rotation: draw both faces.
+            cull_mode: None,
+            ..Default::default()
+        },
+        depth_stencil: Some(wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(false),
+            depth_compare: Some(wgpu::CompareFunction::Less),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: samples,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: Some(blend_state),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    });
+    match pollster::block_on(scope.pop()) {
+        Some(e) => Err(format!("{label}: {e}")),
+        None => Ok(pipeline),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_embedded_sprite_shader_validates() {
+        if let Err(e) = crate::render::validate_wgsl("sprite.wgsl", SPRITE_WGSL) {
+            panic!("{e}");
+        }
+    }
+}
