@@ -474,3 +474,98 @@ pub(crate) fn spawn_effects(
     }
     plans.len()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::scene::load_scene;
+
+    fn scene_file(name: &str, text: &str) -> std::path::PathBuf {
+        let dir = std::env::temp_dir().join(format!("scene-effects-{}", std::process::id()));
+        let _ = std::fs::create_dir_all(&dir);
+        let path = dir.join(name);
+        let _ = std::fs::write(&path, text);
+        path
+    }
+
+    fn world() -> World {
+        let mut world = World::new();
+        super::super::spawn::init_resources(&mut world);
+        world
+    }
+
+    #[test]
+    fn sprites_and_emitters_spawn_as_scene_entities_and_reload_replaces_them() {
+        let path = scene_file(
+            "fx.ron",
+            r#"(
+                sprites: [
+                    (name: "hud-dot", parent: Some("camera"), transform: (translation: (0, 0, 5)), size: (0.5, 0.25), blend: Additive),
+                    (name: "blast", size: (4, 4), sheet: (columns: 4, rows: 4, frame_secs: 0.05, looped: false)),
+                ],
+                emitters: [
+                    (name: "sparks", rate: 30, lifetime: (0.5, 1.0), cone_degrees: 20, max_particles: 64, seed: 9),
+                ],
+            )"#,
+        );
+        let mut w = world();
+        let camera = load_scene(&mut w, &path).map_err(|e| e.to_string());
+        assert!(camera.is_ok(), "{camera:?}");
+        let count = |w: &mut World| {
+            (
+                w.query::<(&Sprite, &SceneEntity)>().iter(w).count(),
+                w.query::<(&ParticleEmitter, &SceneEntity)>().iter(w).count(),
+            )
+        };
+        assert_eq!(count(&mut w), (2, 1));
+        let dot = w
+            .query::<(&Sprite, &SceneEntity, &ChildOf)>()
+            .iter(&w)
+            .find(|(_, tag, _)| tag.name == "hud-dot")
+            .map(|(s, _, parent)| (s.size, s.blend, Ok(parent.parent())));
+        assert_eq!(
+            dot,
+            Some((Vec2::new(0.5, 0.25), SpriteBlend::Additive, camera.clone())),
+            "a sprite parented to the camera"
+        );
+        let blast = w.query::<&SpriteAnimation>().iter(&w).next().copied();
+        assert_eq!(blast.map(|a| (a.count, a.is_finished())), Some((16, false)));
+        let sparks = w.query::<&ParticleEmitter>().iter(&w).next().cloned();
+        assert_eq!(sparks.map(|e| (e.max_particles, e.seed)), Some((64, 9)));
+        assert!(load_scene(&mut w, &path).is_ok());
+        assert_eq!(count(&mut w), (2, 1), "a reload replaces, never duplicates");
+    }
+
+    #[test]
+    fn bad_effects_are_errors_naming_file_and_line() {
+        for (text, needle) in [
+            (
+                "(\n  emitters: [\n    (name: \"e\", lifetime: (-1, 2)),\n  ],\n)",
+                ":3: emitter `e`",
+            ),
+            (
+                "(\n  emitters: [\n\n    (name: \"big\", max_particles: 100000000),\n  ],\n)",
+                ":4: emitter `big`: max_particles",
+            ),
+            (
+                "(\n  sprites: [\n    (name: \"s\", size: (0, 1)),\n  ],\n)",
+                ":3: sprite `s`",
+            ),
+            (
+                "(\n  sprites: [\n    (name: \"s\", parent: Some(\"nobody\")),\n  ],\n)",
+                ":3: `s`: parent `nobody`",
+            ),
+            (
+                "(\n  sprites: [\n    (name: \"s\", sheet: (columns: 0, rows: 4)),\n  ],\n)",
+                ":3: `s`: a sheet",
+            ),
+        ] {
+            let path = scene_file("bad-fx.ron", text);
+            let err = load_scene(&mut world(), &path).map(|_| ()).map_err(|e| e.to_string());
+            assert!(
+                err.as_ref().is_err_and(|e| e.contains(needle) && e.contains("bad-fx.ron")),
+                "expected `{needle}`: {err:?}"
+            );
+        }
+    }
+}

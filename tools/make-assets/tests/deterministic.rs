@@ -57,8 +57,8 @@ fn two_runs_write_identical_bytes_and_reproduce_the_committed_assets() {
     );
     assert_eq!(
         first.len(),
-        30,
-        "six sets of five files: {:?}",
+        32,
+        "six sets of five files, and two sprites: {:?}",
         first.keys()
     );
     for (path, bytes) in &first {
