@@ -233,7 +233,7 @@ fn a_particle_burst_at_frame_20_matches_its_golden_image() -> Result<()> {
         let glow = glow_texture(world)?;
         let mut boom = ParticleEmitter::burst(200);
         boom.lifetime_secs = (0.6, 1.2);
-        boom.speed = (1.0, 3.0);
+        boom.speed = (3.0, 6.0);
         boom.drag = 1.5;
         boom.gravity = Vec3::new(0.0, -1.0, 0.0);
         boom.size = (0.5, 1.2);
@@ -295,7 +295,7 @@ fn sprites_changing_every_frame_keep_gpu_resources_and_memory_flat() -> Result<(
         },
         Transform::from_xyz(0.0, 0.0, 8.0),
     ));
-    let mut frame = |app: &mut App, n: u32| -> Result<()> {
+    let frame = |renderer: &mut Renderer, app: &mut App, n: u32| -> Result<()> {
         // A different number of sprites, with other textures, colours and places, every frame.
         let world = app.world_mut();
         let old: Vec<_> = world
@@ -322,16 +322,16 @@ fn sprites_changing_every_frame_keep_gpu_resources_and_memory_flat() -> Result<(
             ));
         }
         app.update();
-        target.render_and_wait(&mut renderer, app.world_mut())?;
+        target.render_and_wait(renderer, app.world_mut())?;
         Ok(())
     };
     for n in 0..200 {
-        frame(&mut app, n)?;
+        frame(&mut renderer, &mut app, n)?;
     }
     let start = resident_bytes().context("/proc/self/statm")?;
     let resources = renderer.sprite_resources();
     for n in 200..2200 {
-        frame(&mut app, n)?;
+        frame(&mut renderer, &mut app, n)?;
     }
     let end = resident_bytes().context("/proc/self/statm")?;
     assert_eq!(

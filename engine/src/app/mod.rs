@@ -9,8 +9,8 @@
 //! | once, before the first frame | [`Startup`] | scene set-up, spawning |
 //! | 1 | [`PreUpdate`] | [`FrameSystems::Time`] (the [`Time`] resource advances), [`FrameSystems::Messages`] (message buffers swap), [`FrameSystems::Input`] (input messages become [`ButtonInput`](crate::input::ButtonInput) state) |
 //! | 2 | [`Update`] | game logic: flight, gameplay, anything that moves a [`Transform`](crate::transform::Transform) or changes a [`Material`](crate::render::Material) |
-//! | 3 | [`PostUpdate`] | [`TransformSystems::Propagate`](crate::transform::TransformSystems) (world matrices), then [`CameraSystems::UpdateViews`](crate::camera::CameraSystems) (view and projection matrices) and, with the [`CollisionPlugin`](crate::collision::CollisionPlugin), [`CollisionSystems::Detect`](crate::collision::CollisionSystems) (each collider swept from its last position; `Collision` messages, read in the next frame's `Update`) |
-//! | 4 | [`Render`] | [`RenderSystems::Extract`](crate::render::RenderSystems): frustum culling and batching of what PostUpdate settled into [`RenderBatches`](crate::render::RenderBatches) — CPU only, no GPU call |
+//! | 3 | [`PostUpdate`] | [`TransformSystems::Propagate`](crate::transform::TransformSystems) (world matrices), then [`CameraSystems::UpdateViews`](crate::camera::CameraSystems) (view and projection matrices) and, with the [`CollisionPlugin`](crate::collision::CollisionPlugin), [`CollisionSystems::Detect`](crate::collision::CollisionSystems) (each collider swept from its last position; `Collision` messages, read in the next frame's `Update`), and [`ParticleSystems::Simulate`](crate::particles::ParticleSystems) (every emitter steps once, from its world position) |
+//! | 4 | [`Render`] | [`RenderSystems::Extract`](crate::render::RenderSystems): frustum culling and batching of what PostUpdate settled into [`RenderBatches`](crate::render::RenderBatches), then [`SpriteSystems`](crate::sprite::SpriteSystems): sprites and particles into [`SpriteBatches`](crate::sprite::SpriteBatches), alpha ones sorted back to front — CPU only, no GPU call |
 //! | end | — | removed-component trackers cleared, the world's change tick advanced |
 //!
 //! Everything written in [`Update`] is therefore visible, fully propagated, to the camera and to
@@ -24,7 +24,7 @@
 //! calls [`Renderer::render`](crate::render::Renderer::render) with the world and a target:
 //! it uploads what the batches need ([`Renderer::prepare`](crate::render::Renderer::prepare):
 //! meshes and textures by handle and generation, every batch's material constants, the
-//! instances), records the world pass and the cockpit pass,
+//! instances, the sprites), records the world pass, the sprite pass and the cockpit pass,
 //! writes [`FrameStats`](crate::render::FrameStats) and
 //! [`GpuAssetStats`](crate::render::GpuAssetStats), and frees GPU copies no entity uses any
 //! more. The caller may record an overlay (egui) into the same encoder, then submits. A frame
