@@ -133,7 +133,7 @@ fn main() {
         .collect();
     let mut batches = SpriteBatches::default();
     let view = Mat4::IDENTITY;
-    let mut sort = |batches: &mut SpriteBatches| {
+    let sort = |batches: &mut SpriteBatches| {
         batches.clear();
         for s in &sprites {
             batches.push(None, SpriteBlend::Alpha, *s);

@@ -51,6 +51,9 @@ pub struct ParticleEmitter {
     pub lifetime_secs: (f32, f32),
     /// Initial speed range, units per second.
     pub speed: (f32, f32),
+    /// Particles are born uniformly inside a ball of this radius (world units) around the
+    /// emitter; 0: at its position.
+    pub spawn_radius: f32,
     /// The cone's axis in the emitter's local space (default +Z).
     pub axis: Vec3,
     /// The cone's half angle, radians: 0 emits along the axis, π in every direction.
@@ -87,6 +90,7 @@ impl Default for ParticleEmitter {
             duration_secs: None,
             lifetime_secs: (1.0, 1.0),
             speed: (1.0, 1.0),
+            spawn_radius: 0.0,
             axis: Vec3::Z,
             cone_half_angle_radians: 0.3,
             gravity: Vec3::ZERO,
@@ -275,6 +279,11 @@ impl ParticleState {
             .try_normalize()
             .map_or(Vec3::Z, Vec3::from);
         let (b1, b2) = axis.any_orthonormal_pair();
+        let radius = if emitter.spawn_radius.is_finite() {
+            emitter.spawn_radius.max(0.0)
+        } else {
+            0.0
+        };
         let half = emitter.cone_half_angle_radians;
         let cos_max = if half.is_finite() {
             half.clamp(0.0, std::f32::consts::PI).cos()
@@ -294,13 +303,23 @@ impl ParticleState {
             let dir = axis * cos_t + (b1 * c + b2 * s) * sin_t;
             let speed = rng.range(emitter.speed);
             let life = rng.range(emitter.lifetime_secs);
+            let at = if radius > 0.0 {
+                // Uniform in the ball: a direction, and the cube root for the distance.
+                let z = rng.unit() * 2.0 - 1.0;
+                let a = rng.unit() * std::f32::consts::TAU;
+                let r = (1.0 - z * z).max(0.0).sqrt();
+                let (s, c) = a.sin_cos();
+                origin + Vec3::new(r * c, r * s, z) * (radius * rng.unit().cbrt())
+            } else {
+                origin
+            };
             // An infinite life never ends (1/∞ = 0); none, or NaN, ends at the next step.
             let inv = if life > 0.0 {
                 1.0 / life
             } else {
                 f32::INFINITY
             };
-            self.positions.push(origin);
+            self.positions.push(at);
             self.velocities.push(dir * speed);
             self.ages.push(0.0);
             self.inv_lifetimes.push(inv);

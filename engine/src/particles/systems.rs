@@ -145,6 +145,7 @@ mod tests {
             gravity: Vec3::new(0.0, -9.8, 0.0),
             drag: 0.8,
             max_particles: 2000,
+            spawn_radius: 0.5,
             seed: 42,
             ..ParticleEmitter::default()
         };

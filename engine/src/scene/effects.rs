@@ -127,6 +127,8 @@ pub struct EmitterDesc {
     pub lifetime: (f32, f32),
     /// Initial speed range, units per second.
     pub speed: (f32, f32),
+    /// Particles are born inside a ball of this radius around the emitter.
+    pub radius: f32,
     /// Cone axis in the emitter's space.
     pub axis: [f32; 3],
     /// Cone half angle, degrees.
@@ -166,6 +168,7 @@ impl Default for EmitterDesc {
             duration: None,
             lifetime: e.lifetime_secs,
             speed: e.speed,
+            radius: 0.0,
             axis: [0.0, 0.0, 1.0],
             cone_degrees: e.cone_half_angle_radians.to_degrees(),
             gravity: [0.0; 3],
@@ -363,6 +366,7 @@ pub(crate) fn plan_effects(
             e.size.0,
             e.size.1,
             e.duration.unwrap_or(0.0),
+            e.radius,
         ];
         let vectors = e
             .axis
@@ -378,6 +382,7 @@ pub(crate) fn plan_effects(
             && e.lifetime.1 >= e.lifetime.0
             && e.speed.1 >= e.speed.0
             && e.drag >= 0.0
+            && e.radius >= 0.0
             && e.size.0 >= 0.0
             && e.size.1 >= 0.0
             && Vec3::from(e.axis).length_squared() > 0.0;
@@ -413,6 +418,7 @@ pub(crate) fn plan_effects(
             duration_secs: e.duration,
             lifetime_secs: e.lifetime,
             speed: e.speed,
+            spawn_radius: e.radius,
             axis: Vec3::from(e.axis),
             cone_half_angle_radians: e.cone_degrees.to_radians(),
             gravity: Vec3::from(e.gravity),
@@ -514,7 +520,9 @@ mod tests {
         let count = |w: &mut World| {
             (
                 w.query::<(&Sprite, &SceneEntity)>().iter(w).count(),
-                w.query::<(&ParticleEmitter, &SceneEntity)>().iter(w).count(),
+                w.query::<(&ParticleEmitter, &SceneEntity)>()
+                    .iter(w)
+                    .count(),
             )
         };
         assert_eq!(count(&mut w), (2, 1));
@@ -561,9 +569,12 @@ mod tests {
             ),
         ] {
             let path = scene_file("bad-fx.ron", text);
-            let err = load_scene(&mut world(), &path).map(|_| ()).map_err(|e| e.to_string());
+            let err = load_scene(&mut world(), &path)
+                .map(|_| ())
+                .map_err(|e| e.to_string());
             assert!(
-                err.as_ref().is_err_and(|e| e.contains(needle) && e.contains("bad-fx.ron")),
+                err.as_ref()
+                    .is_err_and(|e| e.contains(needle) && e.contains("bad-fx.ron")),
                 "expected `{needle}`: {err:?}"
             );
         }
