@@ -275,9 +275,9 @@ impl ParticleState {
         let origin = Vec3::from(world_from_emitter.translation);
         let axis = world_from_emitter
             .matrix3
-            .mul_vec3(emitter.axis.into())
+            .mul_vec3(emitter.axis)
             .try_normalize()
-            .map_or(Vec3::Z, Vec3::from);
+            .unwrap_or(Vec3::Z);
         let (b1, b2) = axis.any_orthonormal_pair();
         let radius = if emitter.spawn_radius.is_finite() {
             emitter.spawn_radius.max(0.0)
