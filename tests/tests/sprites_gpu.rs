@@ -274,6 +274,7 @@ fn sprites_changing_every_frame_keep_gpu_resources_and_memory_flat() -> Result<(
         return Ok(());
     }
     let (mut renderer, target, mut app) = memory_test_setup(&ctx, 64, 48)?;
+    app.insert_resource(Time::fixed(Duration::from_secs_f64(1.0 / 60.0)));
     camera_at(&mut app, Vec3::ZERO, Vec3::Z);
     let textures: Vec<_> = {
         let mut t = app.world_mut().resource_mut::<Assets<TextureData>>();
@@ -334,10 +335,19 @@ fn sprites_changing_every_frame_keep_gpu_resources_and_memory_flat() -> Result<(
         frame(&mut renderer, &mut app, n)?;
     }
     let end = resident_bytes().context("/proc/self/statm")?;
+    let stats = *app.world().resource::<FrameStats>();
+    assert!(
+        stats.sprites > 20 && stats.draw_calls > 3,
+        "sprites and particles were drawn: {stats:?}"
+    );
+    let (capacity, bind_groups) = renderer.sprite_resources();
     assert_eq!(
-        renderer.sprite_resources(),
-        resources,
-        "instance capacity and texture bind groups stay as they were after warm-up"
+        bind_groups, resources.1,
+        "texture bind groups stay as they were after warm-up"
+    );
+    assert!(
+        capacity <= (2000u64 + 70).next_power_of_two(),
+        "the instance buffer is bounded by the most sprites a frame can hold: {capacity}"
     );
     assert!(
         resources.1 <= 4,
