@@ -1,6 +1,6 @@
 //! Particles and sprites on the CPU, per frame:
-//! - `particle_update_and_pack`: one fixed step (1/60 s) of 100,000 live particles (gravity,
-//!   drag, ageing, compaction) plus packing each into a sprite instance (size and colour over
+//! - `particle_update_and_pack`: one fixed step (1/60 s) of 100,000 live particles (gravity and
+//!   drag integrated exactly over the step, ageing, compaction) plus packing each into a sprite instance (size and colour over
 //!   life, sheet cell), through the engine's `ParticleState::step` + `write_instances`;
 //! - `plain_loop_floor`: the same arithmetic on a flat `Vec` of plain structs in one loop, the
 //!   floor an emitter cannot beat by much;
@@ -54,8 +54,10 @@ struct Flat {
 /// One step and pack of `flat`, the same arithmetic as `ParticleState::step` +
 /// `write_instances`, in one loop.
 fn floor_step(flat: &mut Vec<Flat>, e: &ParticleEmitter, out: &mut Vec<SpriteInstance>) {
-    let drag = (-e.drag * DT).exp();
-    let dv = e.gravity * DT;
+    let k = e.drag;
+    let a = (-k * DT).exp();
+    let b = (1.0 - a) / k;
+    let (gb, gc) = (e.gravity * b, e.gravity * ((DT - b) / k));
     let (s0, s1) = e.size;
     let (c0, c1) = e.color;
     let frames = e.frames.unwrap_or(SheetFrames {
@@ -70,8 +72,8 @@ fn floor_step(flat: &mut Vec<Flat>, e: &ParticleEmitter, out: &mut Vec<SpriteIns
         if p.age * p.inv_lifetime >= 1.0 {
             return false;
         }
-        p.velocity = p.velocity * drag + dv;
-        p.position += p.velocity * DT;
+        p.position += p.velocity * b + gc;
+        p.velocity = p.velocity * a + gb;
         let t = (p.age * p.inv_lifetime).min(1.0);
         let k = ((t * frames.count as f32) as u32).min(frames.count - 1);
         out.push(SpriteInstance {

@@ -202,10 +202,11 @@ impl ParticleState {
         self.steps > 0 && rate_done && bursts_done && self.is_empty()
     }
 
-    /// One simulation step of `dt_secs`: ages the particles and removes the dead (keeping
-    /// the order of the rest), integrates gravity, drag and velocity, then emits what the
-    /// rate and the bursts due in `[age, age + dt)` ask for, at the emitter's world position
-    /// `world_from_emitter`. A non-finite or negative `dt` is treated as 0.
+    /// One simulation step of `dt_secs`: emits what the rate and the bursts due in
+    /// `[age, age + dt)` ask for at the emitter's world position `world_from_emitter`, then
+    /// ages every particle, removes the dead (keeping the order of the rest) and moves the
+    /// others under gravity and drag, integrated exactly over the step. A non-finite or
+    /// negative `dt` is treated as 0.
     pub fn step(&mut self, emitter: &ParticleEmitter, world_from_emitter: &Affine3A, dt_secs: f32) {
         let dt = if dt_secs.is_finite() && dt_secs > 0.0 {
             dt_secs
@@ -216,34 +217,9 @@ impl ParticleState {
             self.rng = Some(ParticleRng::new(emitter.seed));
         }
         self.steps += 1;
-        // 1. Age, kill, move (one pass, compacting in place).
-        let drag = if emitter.drag.is_finite() && emitter.drag > 0.0 {
-            (-emitter.drag * dt).exp()
-        } else {
-            1.0
-        };
-        let dv = emitter.gravity * dt;
-        let n = self.ages.len();
-        let mut kept = 0;
-        for i in 0..n {
-            let age = self.ages[i] + dt;
-            let inv = self.inv_lifetimes[i];
-            if age * inv >= 1.0 {
-                continue;
-            }
-            let v = self.velocities[i] * drag + dv;
-            let p = self.positions[i] + v * dt;
-            self.ages[kept] = age;
-            self.inv_lifetimes[kept] = inv;
-            self.velocities[kept] = v;
-            self.positions[kept] = p;
-            kept += 1;
-        }
-        self.ages.truncate(kept);
-        self.inv_lifetimes.truncate(kept);
-        self.velocities.truncate(kept);
-        self.positions.truncate(kept);
-        // 2. Emit.
+        // 1. Emit what the rate and the bursts due in [age, age + dt) ask for: born at the
+        //    start of the step, they move through all of it, so a burst lands in the same
+        //    place whatever the step size.
         let start = self.age_secs;
         let end = start + dt;
         let mut count: u64 = 0;
@@ -266,6 +242,48 @@ impl ParticleState {
         if count > 0 {
             self.emit(emitter, world_from_emitter, count);
         }
+        // 2. Age, kill, move (one pass, compacting in place). Constant gravity g and linear
+        //    drag k integrate exactly over the step: with a = e^(−k·dt), b = (1 − a)/k,
+        //    v' = a·v + b·g and p' = p + b·v + (dt − b)/k·g (b = dt, (dt − b)/k = dt²/2 without
+        //    drag), so the path does not depend on the step size.
+        let k = if emitter.drag.is_finite() && emitter.drag > 0.0 {
+            emitter.drag
+        } else {
+            0.0
+        };
+        let a = (-k * dt).exp();
+        let (b, c) = if k * dt > 1e-4 {
+            let b = (1.0 - a) / k;
+            (b, (dt - b) / k)
+        } else {
+            // The series of the same expressions, exact to f32 for small k·dt.
+            (
+                dt * (1.0 - 0.5 * k * dt),
+                0.5 * dt * dt * (1.0 - k * dt / 3.0),
+            )
+        };
+        let gb = emitter.gravity * b;
+        let gc = emitter.gravity * c;
+        let n = self.ages.len();
+        let mut kept = 0;
+        for i in 0..n {
+            let age = self.ages[i] + dt;
+            let inv = self.inv_lifetimes[i];
+            if age * inv >= 1.0 {
+                continue;
+            }
+            let v = self.velocities[i];
+            let p = self.positions[i] + v * b + gc;
+            self.ages[kept] = age;
+            self.inv_lifetimes[kept] = inv;
+            self.velocities[kept] = v * a + gb;
+            self.positions[kept] = p;
+            kept += 1;
+        }
+        self.ages.truncate(kept);
+        self.inv_lifetimes.truncate(kept);
+        self.velocities.truncate(kept);
+        self.positions.truncate(kept);
     }
 
     fn emit(&mut self, emitter: &ParticleEmitter, world_from_emitter: &Affine3A, count: usize) {

@@ -172,6 +172,39 @@ mod tests {
     }
 
     #[test]
+    fn motion_does_not_depend_on_the_step_size() {
+        let e = ParticleEmitter {
+            rate_per_second: 0.0,
+            bursts: vec![ParticleBurst {
+                at_secs: 0.0,
+                count: 8,
+            }],
+            lifetime_secs: (5.0, 5.0),
+            speed: (4.0, 8.0),
+            gravity: Vec3::new(0.0, -10.0, 0.0),
+            drag: 0.7,
+            ..ParticleEmitter::default()
+        };
+        let after = |steps: usize, dt: f32| {
+            let mut s = ParticleState::default();
+            for _ in 0..steps {
+                s.step(&e, &Affine3A::IDENTITY, dt);
+            }
+            s
+        };
+        // The same seed draws the same directions and speeds; only the step differs.
+        let (coarse, fine) = (after(30, 1.0 / 30.0), after(60, 1.0 / 60.0));
+        assert_eq!((coarse.len(), fine.len()), (8, 8));
+        for (a, b) in coarse.positions().iter().zip(fine.positions()) {
+            assert!(a.length() > 2.0, "they travelled: {a}");
+            assert!(
+                a.distance(*b) < 1e-3,
+                "1 s at 30 steps/s lands where 60 steps/s does: {a} vs {b}"
+            );
+        }
+    }
+
+    #[test]
     fn particles_leave_in_the_cone_and_fall_with_gravity() {
         let e = ParticleEmitter {
             rate_per_second: 0.0,
@@ -184,17 +217,26 @@ mod tests {
             gravity: Vec3::new(0.0, -10.0, 0.0),
             ..ParticleEmitter::default()
         };
-        let mut s = ParticleState::default();
         // Emitter turned 90° about Y: local +Z is world +X.
         let at = Affine3A::from_rotation_y(std::f32::consts::FRAC_PI_2);
-        s.step(&e, &at, DT);
-        for v in s.velocities() {
+        let mut weightless = ParticleState::default();
+        weightless.step(
+            &ParticleEmitter {
+                gravity: Vec3::ZERO,
+                ..e.clone()
+            },
+            &at,
+            DT,
+        );
+        for v in weightless.velocities() {
             let cos = v.normalize().dot(Vec3::X);
             assert!(
                 cos >= 0.2f32.cos() - 1e-4,
                 "inside the cone around world +X: {v}"
             );
         }
+        let mut s = ParticleState::default();
+        s.step(&e, &at, DT);
         let vy0: f32 = s.velocities().iter().map(|v| v.y).sum::<f32>() / 500.0;
         for _ in 0..30 {
             s.step(&e, &at, DT);
