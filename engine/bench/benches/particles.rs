@@ -14,7 +14,7 @@
 use std::hint::black_box;
 use std::time::{Duration, Instant};
 
-use criterion::Criterion;
+use criterion::{BatchSize, Criterion};
 use engine::particles::{ParticleEmitter, ParticleState, SheetFrames};
 use engine::sprite::{SpriteBatches, SpriteBlend, SpriteInstance, UvRect};
 use glam::{Affine3A, Mat4, Vec3, Vec4};
@@ -43,7 +43,7 @@ fn emitter() -> ParticleEmitter {
 }
 
 /// The floor's particle: the same data as the emitter's arrays, one plain struct each.
-#[derive(Clone, Copy)]
+#[derive(Debug, Clone, Copy)]
 struct Flat {
     position: Vec3,
     velocity: Vec3,
@@ -105,7 +105,7 @@ fn main() {
     let mut state = ParticleState::default();
     state.step(&e, &at, DT);
     assert_eq!(state.len(), PARTICLES, "the burst fills the emitter");
-    let mut flat: Vec<Flat> = state
+    let flat: Vec<Flat> = state
         .positions()
         .iter()
         .zip(state.velocities())
@@ -154,19 +154,30 @@ fn main() {
     let mut g = c.benchmark_group("particles");
     g.sample_size(20);
     g.measurement_time(Duration::from_secs(5));
+    // Every timed step starts from the same state (a copy made outside the timing): stepping
+    // one state thousands of times would let the drag decay velocities into subnormal floats,
+    // which no real particle (seconds of life) reaches and which slow any float loop.
     g.bench_function("particle_update_and_pack", |b| {
-        b.iter(|| {
-            state.step(&e, &at, DT);
-            out.clear();
-            state.write_instances(&e, &mut out);
-            black_box(out.len())
-        })
+        b.iter_batched_ref(
+            || state.clone(),
+            |s| {
+                s.step(&e, &at, DT);
+                out.clear();
+                s.write_instances(&e, &mut out);
+                black_box(out.len())
+            },
+            BatchSize::LargeInput,
+        )
     });
     g.bench_function("plain_loop_floor", |b| {
-        b.iter(|| {
-            floor_step(&mut flat, &e, &mut flat_out);
-            black_box(flat_out.len())
-        })
+        b.iter_batched_ref(
+            || flat.clone(),
+            |f| {
+                floor_step(f, &e, &mut flat_out);
+                black_box(flat_out.len())
+            },
+            BatchSize::LargeInput,
+        )
     });
     g.bench_function("sort_10k_alpha_sprites", |b| b.iter(|| sort(&mut batches)));
     g.finish();
@@ -176,14 +187,16 @@ fn main() {
     let mut engine_times = Vec::with_capacity(runs);
     let mut floor_times = Vec::with_capacity(runs);
     for _ in 0..runs {
+        let mut s = state.clone();
         let start = Instant::now();
-        state.step(&e, &at, DT);
+        s.step(&e, &at, DT);
         out.clear();
-        state.write_instances(&e, &mut out);
+        s.write_instances(&e, &mut out);
         black_box(out.len());
         engine_times.push(start.elapsed());
+        let mut f = flat.clone();
         let start = Instant::now();
-        floor_step(&mut flat, &e, &mut flat_out);
+        floor_step(&mut f, &e, &mut flat_out);
         black_box(flat_out.len());
         floor_times.push(start.elapsed());
     }
