@@ -6,8 +6,10 @@ pub mod collision;
 pub mod flight;
 pub mod hud;
 pub mod input;
+pub mod particles;
 pub mod render;
 pub mod scene;
+pub mod sprite;
 pub mod transform;
 #[cfg(feature = "window")]
 pub mod window;

@@ -35,6 +35,12 @@ pub struct SceneFile {
     /// and the game reads from the same file. Lets one scene file hold both.
     #[serde(default)]
     pub game: Option<serde::de::IgnoredAny>,
+    /// Camera-facing sprites.
+    #[serde(default)]
+    pub sprites: Vec<super::effects::SpriteDesc>,
+    /// Particle emitters.
+    #[serde(default)]
+    pub emitters: Vec<super::effects::EmitterDesc>,
 }
 
 fn default_ambient() -> [f32; 3] {

@@ -57,6 +57,7 @@ pub struct PreparedScene {
     path: PathBuf,
     file: SceneFile,
     plans: Vec<Plan>,
+    effects: Vec<super::effects::EffectPlan>,
     warnings: Vec<String>,
     /// The `skybox` field's cubemap, loaded (not yet in any store).
     skybox: Option<CubemapData>,
@@ -106,11 +107,21 @@ pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, Sc
     for scatter in &file.scatter {
         loader.plan_scatter(scatter, &mut plans)?;
     }
-    let warnings = loader.warnings;
+    let mut warnings = loader.warnings;
+    let dir = loader.dir;
+    let cx = super::effects::EffectContext {
+        scene_path: path,
+        text: &text,
+        dir: &dir,
+        by_name: &by_name,
+    };
+    let effects =
+        super::effects::plan_effects(world, &cx, &file.sprites, &file.emitters, &mut warnings)?;
     Ok(PreparedScene {
         path: path.to_path_buf(),
         file,
         plans,
+        effects,
         warnings,
         skybox,
     })
@@ -164,6 +175,9 @@ pub fn apply_scene(world: &mut World, scene: PreparedScene) -> Entity {
             e.insert(ChildOf(parent));
         }
     }
+    count += super::effects::spawn_effects(world, &scene.effects, camera_entity, |i| {
+        ids.get(i).copied()
+    });
     apply_lights(world, &scene.file);
     super::skybox::apply(world, scene.skybox);
     world.insert_resource(SceneInfo {

@@ -234,6 +234,11 @@ pub struct DeathDesc {
     pub duration: f32,
     /// Glowing shards flung out.
     pub shards: u32,
+    /// A 4×4 sprite sheet of flame played by a burst of particles (relative to the scene
+    /// file); without it the fireball is made of glowing puffs.
+    pub flames: Option<String>,
+    /// A round glow texture for a burst of sparks (relative to the scene file).
+    pub sparks: Option<String>,
 }
 
 impl Default for DeathDesc {
@@ -243,6 +248,8 @@ impl Default for DeathDesc {
             size: 6.0,
             duration: 0.8,
             shards: 12,
+            flames: None,
+            sparks: None,
         }
     }
 }

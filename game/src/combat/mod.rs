@@ -20,7 +20,7 @@ pub use config::{CombatDesc, CombatError};
 use bevy_ecs::{hierarchy::ChildOf, prelude::*};
 use engine::{
     app::{App, Plugin, PostUpdate, Update},
-    assets::{Assets, Handle, MeshData},
+    assets::{Assets, Handle, MeshData, TextureData, TextureRole},
     collision::{Collider, CollisionLayers, CollisionPlugin, CollisionSystems, PreviousPosition},
     flight::{FlightState, FlightSystems},
     render::{CockpitLayer, Material, Mesh, Visibility},
@@ -151,8 +151,19 @@ pub struct CombatRules {
     pub desc: CombatDesc,
     /// One model per enemy type, in [`CombatDesc::enemies`] order.
     pub prefabs: Vec<Prefab>,
+    /// The death effect textures of each enemy type, in the same order.
+    pub effects: Vec<DeathTextures>,
     /// Where a round starts the camera (the scene's camera start).
     pub camera_start: Transform,
+}
+
+/// The textures of an enemy type's death effect.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct DeathTextures {
+    /// The flame sheet (4×4 cells).
+    pub flames: Option<Handle<TextureData>>,
+    /// The spark glow.
+    pub sparks: Option<Handle<TextureData>>,
 }
 
 /// Per spawn rule: how many came and when the next is due.
@@ -302,6 +313,25 @@ pub fn prepare(world: &mut World, path: &Path) -> Result<Option<CombatRules>, Co
             })?;
         prefabs.push(prefab);
     }
+    let limit = engine::scene::TextureLimits::max_dimension_in(world);
+    let mut textures = world.get_resource_or_init::<Assets<TextureData>>();
+    let mut load = |name: &Option<String>| {
+        name.as_ref().map(|n| {
+            let (handle, error) = textures.load_texture(&dir.join(n), TextureRole::Diffuse, limit);
+            if let Some(e) = error {
+                log::warn!("{}: {e}; using the fallback texture", path.display());
+            }
+            handle
+        })
+    };
+    let effects = desc
+        .enemies
+        .iter()
+        .map(|e| DeathTextures {
+            flames: load(&e.death.flames),
+            sparks: load(&e.death.sparks),
+        })
+        .collect();
     let camera_start = engine::scene::SceneFile::load(path)
         .map(|(file, _)| {
             let mut t = Transform::from_translation(Vec3::from(file.camera.position));
@@ -315,6 +345,7 @@ pub fn prepare(world: &mut World, path: &Path) -> Result<Option<CombatRules>, Co
     Ok(Some(CombatRules {
         desc,
         prefabs,
+        effects,
         camera_start,
     }))
 }

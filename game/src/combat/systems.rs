@@ -12,7 +12,11 @@ use engine::{
     render::{Material, Mesh, Visibility},
     transform::{GlobalTransform, Transform},
 };
-use glam::{Quat, Vec3};
+use engine::{
+    particles::{ParticleEmitter, SheetFrames},
+    sprite::SpriteBlend,
+};
+use glam::{Quat, Vec3, Vec4};
 
 /// How long an enemy glows white after a hit.
 const HIT_FLASH_SECONDS: f32 = 0.12;
@@ -515,12 +519,14 @@ pub fn resolve_hits(
             continue;
         };
         if let Some(desc) = rules.desc.enemies.get(e.kind) {
+            let textures = rules.effects.get(e.kind).copied().unwrap_or_default();
             explode(
                 &mut commands,
                 &meshes,
                 &mut state,
                 global.translation(),
                 &desc.death,
+                textures,
             );
         }
         commands.entity(enemy).despawn();
@@ -544,19 +550,23 @@ fn damage_player(state: &mut CombatState, rules: &CombatRules, damage: f32) {
     }
 }
 
-/// A fireball and shards at `at`.
+/// An explosion at `at`: with a flame sheet, a hot core, a burst of flame particles and
+/// sparks; without one, a fireball of glowing puffs. Shards either way.
 fn explode(
     commands: &mut Commands,
     meshes: &CombatMeshes,
     state: &mut CombatState,
     at: Vec3,
     death: &super::config::DeathDesc,
+    textures: super::DeathTextures,
 ) {
     let color = Vec3::from(death.color);
+    let puffs = if textures.flames.is_some() { 1 } else { 5 };
     // A lumpy fireball: a few puffs, off-centre, of different sizes, starting one after another.
-    for puff in 0..5 {
+    for puff in 0..puffs {
         let (offset, size, delay) = if puff == 0 {
-            (Vec3::ZERO, death.size * 0.8, 0.0)
+            let core = if puffs == 1 { 0.3 } else { 0.8 };
+            (Vec3::ZERO, death.size * core, 0.0)
         } else {
             (
                 state.random_direction() * death.size * 0.35,
@@ -569,15 +579,74 @@ fn explode(
             state.random_range(0.8, 1.2),
             state.random_range(0.7, 1.3),
         );
+        let duration = death.duration
+            * if puffs == 1 {
+                0.35
+            } else if puff == 0 {
+                1.0
+            } else {
+                0.8
+            };
         commands.spawn((
             Transform::from_translation(at + offset).with_scale(Vec3::ZERO),
             Mesh::new(meshes.sphere),
             glow_material(Vec3::splat(2.5)),
             Fireball {
                 age: -delay,
-                duration: death.duration * if puff == 0 { 1.0 } else { 0.8 },
+                duration,
                 size,
                 color: color * tint,
+            },
+            CombatEntity,
+        ));
+    }
+    let seed = (state.random() * 16_777_216.0) as u64;
+    if let Some(flames) = textures.flames {
+        commands.spawn((
+            // The world matrix too: the emitter is spawned after this step's propagation and
+            // bursts before the next.
+            Transform::from_translation(at),
+            GlobalTransform::from_translation(at),
+            ParticleEmitter {
+                speed: (death.size * 0.3, death.size * 1.2),
+                lifetime_secs: (death.duration * 0.6, death.duration),
+                spawn_radius: death.size * 0.25,
+                drag: 2.5,
+                size: (death.size * 1.6, death.size * 3.2),
+                color: (Vec4::new(1.6, 1.25, 0.8, 1.0), (color * 0.9).extend(0.0)),
+                texture: Some(flames),
+                frames: Some(SheetFrames {
+                    columns: 4,
+                    rows: 4,
+                    first: 0,
+                    count: 16,
+                }),
+                blend: SpriteBlend::Additive,
+                seed,
+                ..ParticleEmitter::burst(28)
+            },
+            CombatEntity,
+        ));
+    }
+    if let Some(sparks) = textures.sparks {
+        commands.spawn((
+            // The world matrix too: the emitter is spawned after this step's propagation and
+            // bursts before the next.
+            Transform::from_translation(at),
+            GlobalTransform::from_translation(at),
+            ParticleEmitter {
+                speed: (death.size * 2.0, death.size * 5.0),
+                lifetime_secs: (death.duration * 0.3, death.duration * 0.9),
+                drag: 1.5,
+                size: (death.size * 0.12, death.size * 0.03),
+                color: (
+                    Vec4::new(1.0, 0.85, 0.5, 1.0),
+                    Vec4::new(1.0, 0.3, 0.05, 0.0),
+                ),
+                texture: Some(sparks),
+                blend: SpriteBlend::Additive,
+                seed: seed ^ 0x5eed,
+                ..ParticleEmitter::burst(40)
             },
             CombatEntity,
         ));

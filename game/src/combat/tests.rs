@@ -275,3 +275,46 @@ fn a_scene_without_a_game_section_is_a_peaceful_flight() {
         "no guns"
     );
 }
+
+#[test]
+fn an_explosion_with_a_flame_sheet_bursts_particles_where_the_enemy_was() {
+    let sprites = Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/sprites");
+    let path = scene(
+        "flames",
+        &format!(
+            r#"{WEAPONS} enemies: [(name: "drone", mesh: "DRONE", hit_points: 10, speed: 0, radius: 2,
+              death: (size: 6, duration: 0.8, shards: 4, flames: "{}", sparks: "{}"))],
+            placed: [(enemy: "drone", position: (0, -0.5, 40))]"#,
+            sprites.join("explosion_sheet.png").display(),
+            sprites.join("glow.png").display()
+        ),
+    );
+    let mut app = app(&path);
+    run(&mut app, 2);
+    press(&mut app, MouseButton::Left, ButtonState::Pressed);
+    for _ in 0..30 {
+        app.update();
+        if state(&app).kills == 1 {
+            break;
+        }
+    }
+    press(&mut app, MouseButton::Left, ButtonState::Released);
+    assert_eq!(state(&app).kills, 1);
+    run(&mut app, 3);
+    let world = app.world_mut();
+    let bursts: Vec<Vec<Vec3>> = world
+        .query::<&engine::particles::ParticleState>()
+        .iter(world)
+        .map(|p| p.positions().to_vec())
+        .collect();
+    assert_eq!(bursts.len(), 2, "flames and sparks");
+    for burst in &bursts {
+        assert!(!burst.is_empty());
+        for p in burst {
+            assert!(
+                p.distance(Vec3::new(0.0, -0.5, 40.0)) < 20.0,
+                "born where the enemy died: {p}"
+            );
+        }
+    }
+}

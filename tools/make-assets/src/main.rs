@@ -10,7 +10,7 @@
 //! the files already written there. See `docs/assets.md`.
 //!
 //! Modules: `noise` (seeded PRNG and value noise), `mesh` and `shapes` (geometry), `paint`
-//! (textures), `cockpit`, `world` and `enemy` (the assets), `sky` (the skybox cubemap), `export` (OBJ/MTL/PNG writers), `check`
+//! (textures), `cockpit`, `world` and `enemy` (the assets), `sky` (the skybox cubemap), `sprites` (glow and explosion sheet), `export` (OBJ/MTL/PNG writers), `check`
 //! (read back with `engine::assets`), `preview` (drawn with `engine::render`).
 
 mod check;
@@ -23,6 +23,7 @@ mod paint;
 mod preview;
 mod shapes;
 mod sky;
+mod sprites;
 mod world;
 
 use std::path::{Path, PathBuf};
@@ -120,6 +121,11 @@ fn generate(assets: &Path) -> Result<()> {
         println!("  checked with the engine's importer");
     }
     total += generate_sky(&assets.join("skybox"))?;
+    for path in sprites::write(&assets.join("sprites"))? {
+        let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        total += size;
+        println!("  {:>9} bytes  {}", size, path.display());
+    }
     println!("total {:.2} MB", total as f64 / 1e6);
     Ok(())
 }

@@ -61,8 +61,8 @@ fn two_runs_write_identical_bytes_and_reproduce_the_committed_assets() {
     );
     assert_eq!(
         first.len(),
-        41,
-        "seven sets of five files and six skybox faces: {:?}",
+        43,
+        "seven sets of five files, six skybox faces and two sprites: {:?}",
         first.keys()
     );
     for (path, bytes) in &first {

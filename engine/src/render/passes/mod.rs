@@ -3,6 +3,7 @@
 pub mod cockpit;
 pub mod hud;
 pub mod skybox;
+pub mod sprites;
 pub mod world;
 
 use super::gpu_mesh::GpuMesh;

@@ -1,5 +1,5 @@
 //! The world pass: clears colour and depth, draws the world layer, then the skybox (if any)
-//! where no geometry is.
+//! where no geometry is. Its depth is stored for the sprite pass that follows.
 use super::skybox::{self, SkyboxDraw};
 use super::{ColorTarget, DrawItem, PassInputs, draw};
 
@@ -30,7 +30,7 @@ pub fn record(
             view: depth,
             depth_ops: Some(wgpu::Operations {
                 load: wgpu::LoadOp::Clear(1.0),
-                store: wgpu::StoreOp::Discard,
+                store: wgpu::StoreOp::Store,
             }),
             stencil_ops: None,
         }),
