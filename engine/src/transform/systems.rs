@@ -89,7 +89,8 @@ const SWEEP_PARALLEL_MIN_ROWS: usize = 8192;
 /// nor children are updated in a linear pass. When the changed entities own a large share
 /// of all children, the children are swept table by table as slices, cut into row ranges
 /// shared out over the [`ComputeTaskPool`]'s threads; many changed subtrees are shared out
-/// over the same threads. It uses the pool the same way whichever executor runs it (on the
+/// over the same threads, and a few large ones (a narrow top) are opened level by level until
+/// their children cut into enough slices to share out. It uses the pool the same way whichever executor runs it (on the
 /// calling thread with the single-threaded executor, on a pool thread with the
 /// multi-threaded one), and it is correct whether or not `World::clear_trackers` runs
 /// between frames.
