@@ -7,7 +7,7 @@
 //! records nothing: no pass, no buffer bound.
 use crate::hud::{Hud, HudVertex};
 use crate::render::context::GpuContext;
-use crate::render::pipeline::{HUD_SHADER, create_module};
+use crate::render::pipeline::{HUD_SHADER, create_module, create_render_pipeline_checked};
 use std::collections::HashMap;
 
 /// Bind group 0 of the HUD shader. Same field order as `HudFrame` in `shaders/hud.wgsl`.
@@ -222,43 +222,41 @@ fn build_pipeline(
     format: wgpu::TextureFormat,
 ) -> Result<wgpu::RenderPipeline, String> {
     let label = format!("hud pipeline ({format:?})");
-    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some(&label),
-        layout: Some(layout),
-        vertex: wgpu::VertexState {
-            module,
-            entry_point: Some("vs_main"),
-            compilation_options: Default::default(),
-            buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: size_of::<HudVertex>() as wgpu::BufferAddress,
-                step_mode: wgpu::VertexStepMode::Vertex,
-                attributes: &HUD_VERTEX_ATTRIBUTES,
-            })],
+    create_render_pipeline_checked(
+        device,
+        &wgpu::RenderPipelineDescriptor {
+            label: Some(&label),
+            layout: Some(layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: size_of::<HudVertex>() as wgpu::BufferAddress,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &HUD_VERTEX_ATTRIBUTES,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                // Rings, lines and text come in either winding.
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: None,
+            multisample: wgpu::MultisampleState::default(),
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: Some(HUD_BLEND),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
         },
-        primitive: wgpu::PrimitiveState {
-            topology: wgpu::PrimitiveTopology::TriangleList,
-            // Rings, lines and text come in either winding.
-            cull_mode: None,
-            ..Default::default()
-        },
-        depth_stencil: None,
-        multisample: wgpu::MultisampleState::default(),
-        fragment: Some(wgpu::FragmentState {
-            module,
-            entry_point: Some("fs_main"),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format,
-                blend: Some(HUD_BLEND),
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
-    match pollster::block_on(scope.pop()) {
-        Some(e) => Err(format!("{label}: {e}")),
-        None => Ok(pipeline),
-    }
+    )
 }

@@ -11,7 +11,7 @@
 //! renderer freed or replaced.
 use super::ColorTarget;
 use crate::camera::CameraView;
-use crate::render::pipeline::{DEPTH_FORMAT, create_module};
+use crate::render::pipeline::{DEPTH_FORMAT, create_module, create_render_pipeline_checked};
 use crate::render::resources::ShaderError;
 use crate::sprite::{SpriteBatches, SpriteBlend, SpriteDraw, SpriteInstance};
 use std::collections::HashMap;
@@ -366,7 +366,6 @@ fn build_pipeline(
     (format, samples, blend): (wgpu::TextureFormat, u32, SpriteBlend),
 ) -> Result<wgpu::RenderPipeline, String> {
     let label = format!("sprite pipeline ({format:?}, {samples}x, {blend:?})");
-    let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
     let blend_state = match blend {
         SpriteBlend::Alpha => wgpu::BlendState::ALPHA_BLENDING,
         SpriteBlend::Additive => wgpu::BlendState {
@@ -382,53 +381,52 @@ fn build_pipeline(
             },
         },
     };
-    let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-        label: Some(&label),
-        layout: Some(layout),
-        vertex: wgpu::VertexState {
-            module,
-            entry_point: Some("vs_main"),
-            compilation_options: Default::default(),
-            buffers: &[Some(wgpu::VertexBufferLayout {
-                array_stride: size_of::<SpriteInstance>() as wgpu::BufferAddress,
-                step_mode: wgpu::VertexStepMode::Instance,
-                attributes: &SPRITE_ATTRIBUTES,
-            })],
+    create_render_pipeline_checked(
+        device,
+        &wgpu::RenderPipelineDescriptor {
+            label: Some(&label),
+            layout: Some(layout),
+            vertex: wgpu::VertexState {
+                module,
+                entry_point: Some("vs_main"),
+                compilation_options: Default::default(),
+                buffers: &[Some(wgpu::VertexBufferLayout {
+                    array_stride: size_of::<SpriteInstance>() as wgpu::BufferAddress,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &SPRITE_ATTRIBUTES,
+                })],
+            },
+            primitive: wgpu::PrimitiveState {
+                topology: wgpu::PrimitiveTopology::TriangleList,
+                // Quads face the camera either way round after rotation: draw both faces.
+                cull_mode: None,
+                ..Default::default()
+            },
+            depth_stencil: Some(wgpu::DepthStencilState {
+                format: DEPTH_FORMAT,
+                depth_write_enabled: Some(false),
+                depth_compare: Some(wgpu::CompareFunction::Less),
+                stencil: Default::default(),
+                bias: Default::default(),
+            }),
+            multisample: wgpu::MultisampleState {
+                count: samples,
+                ..Default::default()
+            },
+            fragment: Some(wgpu::FragmentState {
+                module,
+                entry_point: Some("fs_main"),
+                compilation_options: Default::default(),
+                targets: &[Some(wgpu::ColorTargetState {
+                    format,
+                    blend: Some(blend_state),
+                    write_mask: wgpu::ColorWrites::ALL,
+                })],
+            }),
+            multiview_mask: None,
+            cache: None,
         },
-        primitive: wgpu::PrimitiveState {
-            topology: wgpu::PrimitiveTopology::TriangleList,
-            // Quads face the camera either way round after rotation: draw both faces.
-            cull_mode: None,
-            ..Default::default()
-        },
-        depth_stencil: Some(wgpu::DepthStencilState {
-            format: DEPTH_FORMAT,
-            depth_write_enabled: Some(false),
-            depth_compare: Some(wgpu::CompareFunction::Less),
-            stencil: Default::default(),
-            bias: Default::default(),
-        }),
-        multisample: wgpu::MultisampleState {
-            count: samples,
-            ..Default::default()
-        },
-        fragment: Some(wgpu::FragmentState {
-            module,
-            entry_point: Some("fs_main"),
-            compilation_options: Default::default(),
-            targets: &[Some(wgpu::ColorTargetState {
-                format,
-                blend: Some(blend_state),
-                write_mask: wgpu::ColorWrites::ALL,
-            })],
-        }),
-        multiview_mask: None,
-        cache: None,
-    });
-    match pollster::block_on(scope.pop()) {
-        Some(e) => Err(format!("{label}: {e}")),
-        None => Ok(pipeline),
-    }
+    )
 }
 
 #[cfg(test)]
