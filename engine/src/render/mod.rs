@@ -21,6 +21,8 @@ mod error;
 #[cfg(feature = "render")]
 mod gpu_mesh;
 #[cfg(feature = "render")]
+mod grow_buffer;
+#[cfg(feature = "render")]
 mod heap;
 #[cfg(feature = "render")]
 pub mod passes;

@@ -9,11 +9,13 @@
 //! constants of every batch are rewritten each frame into one buffer read at dynamic offsets.
 //! What no entity uses any more, or what was removed from its [`Assets`], is freed by a sweep
 //! that runs at most every [`SWEEP_INTERVAL`] frames (or on [`Renderer::free_unused`]).
+use super::batch::InstanceData;
 use super::batch::{RenderBatches, RenderLayer};
 use super::components::{Material, Mesh};
 use super::context::GpuContext;
 use super::error::RenderError;
 use super::gpu_mesh::GpuMesh;
+use super::grow_buffer::GrowBuffer;
 use super::passes::{self, ColorTarget, DrawItem, PassInputs};
 use super::pipeline::{
     DEPTH_FORMAT, FrameUniform, MaterialUniform, PipelineKey, Pipelines, default_shader_dir,
@@ -137,8 +139,7 @@ pub struct Renderer {
     /// that released CPU copies (their staging buffers are gone by the next frame; the
     /// driver's work for the new assets frees more in the frames after).
     trim_heap: u8,
-    instance_buffer: Option<wgpu::Buffer>,
-    instance_capacity: u64,
+    instances: GrowBuffer<InstanceData>,
     targets: Option<FrameTargets>,
     /// Sprites and particles: pipelines, instances, texture bind groups (textures are
     /// `textures`, shared with materials).
@@ -247,8 +248,7 @@ impl Renderer {
             warned_released: HashSet::new(),
             pending_meshes: Vec::new(),
             pending_textures: Vec::new(),
-            instance_buffer: None,
-            instance_capacity: 0,
+            instances: GrowBuffer::new("instance buffer", wgpu::BufferUsages::VERTEX, 64),
             targets: None,
             sprites,
             reported_generation: 0,
@@ -276,7 +276,7 @@ impl Renderer {
 
     /// The instance buffer's capacity, in instances (it only grows).
     pub fn instance_capacity(&self) -> u64 {
-        self.instance_capacity
+        self.instances.capacity()
     }
 
     /// The HUD vertex buffer's capacity, in vertices (it only grows; 0 before the first HUD).
@@ -386,24 +386,13 @@ impl Renderer {
             );
         }
         // 4. Instances.
-        let instances: &[u8] = bytemuck::cast_slice(&batches.instances);
         let count = batches.instances.len() as u64;
-        if count > 0 {
-            if count > self.instance_capacity {
-                let capacity = count.next_power_of_two().max(64);
-                self.instance_buffer =
-                    Some(self.ctx.device.create_buffer(&wgpu::BufferDescriptor {
-                        label: Some("instance buffer"),
-                        size: capacity * size_of::<super::batch::InstanceData>() as u64,
-                        usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                        mapped_at_creation: false,
-                    }));
-                self.instance_capacity = capacity;
-            }
-            if let Some(buffer) = &self.instance_buffer {
-                self.ctx.queue.write_buffer(buffer, 0, instances);
-            }
-        }
+        self.instances.write(
+            &self.ctx.device,
+            &self.ctx.queue,
+            &batches.instances,
+            u64::MAX,
+        );
         self.sprites.prepare(
             &self.ctx.device,
             &self.ctx.queue,
@@ -413,7 +402,7 @@ impl Renderer {
         let prepared = PreparedFrame {
             batches: batches.batches.len() as u32,
             instances: count as u32,
-            instance_bytes: instances.len() as u64,
+            instance_bytes: count * size_of::<InstanceData>() as u64,
         };
         let elapsed = start.elapsed();
         if let Some(mut stats) = world.get_resource_mut::<FrameStats>() {
@@ -535,7 +524,7 @@ impl Renderer {
         let inputs = PassInputs {
             frame: &self.frame_bind_group,
             constants: &self.material_slots.bind_group,
-            instances: self.instance_buffer.as_ref().filter(|_| count > 0),
+            instances: self.instances.buffer().filter(|_| count > 0),
             one_draw_per_instance: self.config.one_draw_per_instance,
         };
         let targets = self

@@ -7,6 +7,7 @@
 //! records nothing: no pass, no buffer bound.
 use crate::hud::{Hud, HudVertex};
 use crate::render::context::GpuContext;
+use crate::render::grow_buffer::GrowBuffer;
 use crate::render::pipeline::{HUD_SHADER, create_module, create_render_pipeline_checked};
 use std::collections::HashMap;
 
@@ -37,9 +38,7 @@ pub struct HudPass {
     bind_group: wgpu::BindGroup,
     /// Per target format; `None` where building failed (logged once, not retried).
     pipelines: HashMap<wgpu::TextureFormat, Option<wgpu::RenderPipeline>>,
-    vertex_buffer: Option<wgpu::Buffer>,
-    /// Vertices the vertex buffer holds.
-    vertex_capacity: u64,
+    vertices: GrowBuffer<HudVertex>,
 }
 
 impl HudPass {
@@ -91,14 +90,17 @@ impl HudPass {
             uniform,
             bind_group,
             pipelines: HashMap::new(),
-            vertex_buffer: None,
-            vertex_capacity: 0,
+            vertices: GrowBuffer::new(
+                "hud vertex buffer",
+                wgpu::BufferUsages::VERTEX,
+                MIN_VERTEX_CAPACITY,
+            ),
         }
     }
 
     /// The vertex buffer's capacity, in vertices (it only grows; 0 before the first HUD).
     pub fn vertex_capacity(&self) -> u64 {
-        self.vertex_capacity
+        self.vertices.capacity()
     }
 
     /// Writes `hud`'s vertices and the target size (queued on the context's queue, so they
@@ -135,23 +137,15 @@ impl HudPass {
         if !self.ensure_pipeline(device, format) {
             return 0;
         }
-        if count > self.vertex_capacity {
-            let capacity = count.next_power_of_two().max(MIN_VERTEX_CAPACITY).min(fits);
-            self.vertex_buffer = Some(device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("hud vertex buffer"),
-                size: capacity * stride,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }));
-            self.vertex_capacity = capacity;
-        }
-        let (Some(buffer), Some(Some(pipeline))) =
-            (&self.vertex_buffer, self.pipelines.get(&format))
+        let Some(Some(pipeline)) = self.pipelines.get(&format) else {
+            return 0;
+        };
+        let Some(buffer) =
+            self.vertices
+                .write(device, &ctx.queue, &vertices[..count as usize], fits)
         else {
             return 0;
         };
-        let bytes: &[u8] = bytemuck::cast_slice(&vertices[..count as usize]);
-        ctx.queue.write_buffer(buffer, 0, bytes);
         let uniform = HudUniform {
             target_size: [size[0] as f32, size[1] as f32, 0.0, 0.0],
         };
@@ -176,7 +170,7 @@ impl HudPass {
         });
         pass.set_pipeline(pipeline);
         pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.set_vertex_buffer(0, buffer.slice(..bytes.len() as u64));
+        pass.set_vertex_buffer(0, buffer.slice(..count * stride));
         pass.draw(0..count as u32, 0..1);
         1
     }

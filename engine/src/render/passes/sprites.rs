@@ -11,6 +11,7 @@
 //! renderer freed or replaced.
 use super::ColorTarget;
 use crate::camera::CameraView;
+use crate::render::grow_buffer::GrowBuffer;
 use crate::render::pipeline::{DEPTH_FORMAT, create_module, create_render_pipeline_checked};
 use crate::render::resources::ShaderError;
 use crate::sprite::{SpriteBatches, SpriteBlend, SpriteDraw, SpriteInstance};
@@ -62,8 +63,7 @@ pub struct SpritePass {
     uniform: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
     sampler: wgpu::Sampler,
-    instances: Option<wgpu::Buffer>,
-    capacity: u64,
+    instances: GrowBuffer<SpriteInstance>,
     /// Instances written by the last `prepare`.
     count: u32,
     bind_groups: HashMap<SpriteTextureKey, CachedBindGroup>,
@@ -147,8 +147,7 @@ impl SpritePass {
             uniform,
             frame_bind_group,
             sampler,
-            instances: None,
-            capacity: 0,
+            instances: GrowBuffer::new("sprite instance buffer", wgpu::BufferUsages::VERTEX, 256),
             count: 0,
             bind_groups: HashMap::new(),
             errors: Vec::new(),
@@ -157,7 +156,7 @@ impl SpritePass {
 
     /// The instance buffer's capacity, in instances (it only grows).
     pub fn instance_capacity(&self) -> u64 {
-        self.capacity
+        self.instances.capacity()
     }
 
     /// Texture bind groups held.
@@ -188,18 +187,11 @@ impl SpritePass {
             camera_up: camera.world_from_view.y_axis.to_array(),
         };
         queue.write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
-        if count > self.capacity {
-            let capacity = count.next_power_of_two().max(256);
-            self.instances = Some(device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some("sprite instance buffer"),
-                size: capacity * size_of::<SpriteInstance>() as u64,
-                usage: wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_DST,
-                mapped_at_creation: false,
-            }));
-            self.capacity = capacity;
-        }
-        if let Some(buffer) = &self.instances {
-            queue.write_buffer(buffer, 0, bytemuck::cast_slice(&batches.instances));
+        if self
+            .instances
+            .write(device, queue, &batches.instances, u64::MAX)
+            .is_some()
+        {
             self.count = count as u32;
         }
     }
@@ -292,7 +284,7 @@ impl SpritePass {
             entry.last_used = frame;
             keys.push(Some(key));
         }
-        let Some(instances) = self.instances.as_ref() else {
+        let Some(instances) = self.instances.buffer() else {
             return 0;
         };
         // 2. The pass.
