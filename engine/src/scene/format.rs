@@ -73,6 +73,18 @@ pub struct CameraDesc {
     pub boost: f32,
 }
 
+impl CameraDesc {
+    /// Where the camera starts: at `position`, turned by `yaw_degrees` then `pitch_degrees`.
+    pub fn start_transform(&self) -> crate::transform::Transform {
+        let mut t = crate::transform::Transform::from_translation(glam::Vec3::from(self.position));
+        t.set_yaw_pitch(
+            self.yaw_degrees.to_radians(),
+            self.pitch_degrees.to_radians(),
+        );
+        t
+    }
+}
+
 impl Default for CameraDesc {
     fn default() -> Self {
         Self {

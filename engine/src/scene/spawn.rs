@@ -220,10 +220,14 @@ fn place_camera(world: &mut World, cam: &CameraDesc) -> Entity {
         }
         return id;
     }
-    let mut t = Transform::from_translation(Vec3::from(cam.position));
-    t.set_yaw_pitch(cam.yaw_degrees.to_radians(), cam.pitch_degrees.to_radians());
     world
-        .spawn((PlayerCamera, lens, settings, FlightState::default(), t))
+        .spawn((
+            PlayerCamera,
+            lens,
+            settings,
+            FlightState::default(),
+            cam.start_transform(),
+        ))
         .id()
 }
 

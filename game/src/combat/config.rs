@@ -83,6 +83,10 @@ pub struct CombatDesc {
     /// Enemies that arrive during the round.
     #[serde(default)]
     pub spawns: Vec<SpawnDesc>,
+    /// The scene's camera (not part of the section: read from the same file with it), where a
+    /// round starts the player.
+    #[serde(skip)]
+    pub camera: engine::scene::CameraDesc,
 }
 
 /// The player's ship.
@@ -290,11 +294,14 @@ pub struct SpawnDesc {
     pub max_alive: u32,
 }
 
-/// The file as the game reads it: the `game:` section, every other field skipped.
+/// The file as the game reads it: the `game:` section and the camera, every other field
+/// skipped.
 #[derive(Deserialize)]
 struct GameFile {
     #[serde(default)]
     game: Option<CombatDesc>,
+    #[serde(default)]
+    camera: engine::scene::CameraDesc,
 }
 
 impl CombatDesc {
@@ -320,9 +327,10 @@ impl CombatDesc {
                 column: e.span.start.col.max(1),
                 source: e.code,
             })?;
-        let Some(desc) = file.game else {
+        let Some(mut desc) = file.game else {
             return Ok(None);
         };
+        desc.camera = file.camera;
         desc.check(path, text)?;
         Ok(Some(desc))
     }

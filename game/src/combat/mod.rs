@@ -23,6 +23,7 @@ use engine::{
     assets::{Assets, Handle, MeshData, TextureData, TextureRole},
     collision::{Collider, CollisionLayers, CollisionPlugin, CollisionSystems, PreviousPosition},
     flight::{FlightState, FlightSystems},
+    particles::ParticleRng,
     render::{CockpitLayer, Material, Mesh, Visibility},
     scene::{MaterialOverrides, PlayerCamera, Prefab},
     transform::Transform,
@@ -176,7 +177,7 @@ pub struct SpawnerState {
 }
 
 /// The round's score and state. Written by the combat systems; read by the HUD and `--stats`.
-#[derive(Resource, Debug, Clone, PartialEq, Default)]
+#[derive(Resource, Debug, Clone, PartialEq)]
 pub struct CombatState {
     /// Points scored.
     pub score: u32,
@@ -196,8 +197,25 @@ pub struct CombatState {
     pub elapsed: f32,
     /// One per spawn rule.
     pub spawners: Vec<SpawnerState>,
-    /// The round's random state (spawn points, orbit directions, shards).
-    pub rng: u64,
+    /// The round's random numbers (spawn points, orbit directions, shot spread, shards).
+    pub rng: ParticleRng,
+}
+
+impl Default for CombatState {
+    fn default() -> Self {
+        Self {
+            score: 0,
+            kills: 0,
+            shots: 0,
+            hull: 0.0,
+            max_hull: 0.0,
+            game_over: false,
+            hit_flash: 0.0,
+            elapsed: 0.0,
+            spawners: Vec::new(),
+            rng: ParticleRng::new(0),
+        }
+    }
 }
 
 impl CombatState {
@@ -210,19 +228,14 @@ impl CombatState {
             .sum()
     }
 
-    /// A uniform number in `[0, 1)` from the round's generator (xorshift64*).
+    /// A uniform number in `[0, 1)` from the round's generator.
     pub fn random(&mut self) -> f32 {
-        let mut x = self.rng.max(1);
-        x ^= x >> 12;
-        x ^= x << 25;
-        x ^= x >> 27;
-        self.rng = x;
-        ((x.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 40) as f32) / (1u64 << 24) as f32
+        self.rng.unit()
     }
 
     /// A uniform number in `[lo, hi)`.
     pub fn random_range(&mut self, lo: f32, hi: f32) -> f32 {
-        lo + (hi - lo) * self.random()
+        self.rng.range((lo, hi))
     }
 
     /// A uniform unit vector.
@@ -332,16 +345,7 @@ pub fn prepare(world: &mut World, path: &Path) -> Result<Option<CombatRules>, Co
             sparks: load(&e.death.sparks),
         })
         .collect();
-    let camera_start = engine::scene::SceneFile::load(path)
-        .map(|(file, _)| {
-            let mut t = Transform::from_translation(Vec3::from(file.camera.position));
-            t.set_yaw_pitch(
-                file.camera.yaw_degrees.to_radians(),
-                file.camera.pitch_degrees.to_radians(),
-            );
-            t
-        })
-        .unwrap_or_default();
+    let camera_start = desc.camera.start_transform();
     Ok(Some(CombatRules {
         desc,
         prefabs,
@@ -415,7 +419,7 @@ pub fn start_round(world: &mut World, place_camera: bool) {
                 next_at: s.delay,
             })
             .collect(),
-        rng: desc.seed ^ 0x9e37_79b9_7f4a_7c15,
+        rng: ParticleRng::new(desc.seed),
         ..CombatState::default()
     });
     let meshes = *world.get_resource_or_init::<CombatMeshes>();
