@@ -58,6 +58,17 @@ pub fn checker(a: [u8; 4], b: [u8; 4], cs: ColorSpace) -> TextureData {
     TextureData::from_rgba8(8, 8, data, cs).expect("8x8")
 }
 
+/// A renderer for tests: the default settings without polling the shader folder.
+pub fn test_renderer(ctx: &GpuContext) -> Result<Renderer, RenderError> {
+    Renderer::new(
+        ctx,
+        RendererConfig {
+            no_hot_reload: true,
+            ..Default::default()
+        },
+    )
+}
+
 pub fn app() -> App {
     let mut app = App::new();
     app.add_plugins((TransformPlugin, CameraPlugin, RenderPlugin));

@@ -52,13 +52,7 @@ const RING: (Vec2, f32, f32, Vec4) = (
 );
 
 fn renderer(ctx: &GpuContext) -> Result<Renderer> {
-    Ok(Renderer::new(
-        ctx,
-        RendererConfig {
-            no_hot_reload: true,
-            ..Default::default()
-        },
-    )?)
+    Ok(engine_tests::test_renderer(ctx)?)
 }
 
 /// A lit cube in front of the camera over a dark clear colour; with `hud`, the [`HudPlugin`]

@@ -8,8 +8,7 @@ use engine::app::App;
 use engine::assets::{Assets, CubeFace, CubemapData, MeshData};
 use engine::camera::Camera;
 use engine::render::{
-    ClearColor, GpuAssetStats, GpuContext, Material, Mesh, Renderer, RendererConfig, Skybox,
-    capture_app_frame,
+    ClearColor, GpuAssetStats, GpuContext, Material, Mesh, Renderer, Skybox, capture_app_frame,
 };
 use engine::transform::Transform;
 use engine_tests::{app, gpu, quad};
@@ -20,13 +19,7 @@ const W: u32 = 128;
 const H: u32 = 96;
 
 fn renderer(ctx: &GpuContext) -> Result<Renderer> {
-    Ok(Renderer::new(
-        ctx,
-        RendererConfig {
-            no_hot_reload: true,
-            ..Default::default()
-        },
-    )?)
+    Ok(engine_tests::test_renderer(ctx)?)
 }
 
 /// Six distinct solid colours, one per face in layer order.

@@ -10,9 +10,7 @@ use anyhow::{Context as _, Result, bail};
 use engine::app::{App, Time};
 use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
 use engine::particles::ParticleEmitter;
-use engine::render::{
-    FrameStats, GpuContext, Material, Mesh, Renderer, RendererConfig, capture_app_frame,
-};
+use engine::render::{FrameStats, GpuContext, Material, Mesh, Renderer, capture_app_frame};
 use engine::sprite::{Sprite, SpriteBlend};
 use engine::transform::Transform;
 use engine_tests::{app, camera_at, cube, gpu, memory_test_setup, resident_bytes};
@@ -25,13 +23,7 @@ const W: u32 = 128;
 const H: u32 = 96;
 
 fn renderer(ctx: &GpuContext) -> Result<Renderer> {
-    Ok(Renderer::new(
-        ctx,
-        RendererConfig {
-            no_hot_reload: true,
-            ..Default::default()
-        },
-    )?)
+    Ok(engine_tests::test_renderer(ctx)?)
 }
 
 /// The shared test app (its render plugin brings sprites and particles) with a fixed 1/60 s step, camera at the origin
