@@ -10,6 +10,7 @@ pub mod particles;
 pub mod render;
 pub mod scene;
 pub mod sprite;
+pub mod terrain;
 pub mod transform;
 #[cfg(feature = "window")]
 pub mod window;

@@ -1,0 +1,1 @@
+//! Seeded heightfield generation.
