@@ -436,9 +436,9 @@ pub fn color_map(
             let grain = value_noise(u * 400.0, v * 400.0, seed.wrapping_add(31));
             // Band edges wander with the broad noise.
             let hb = h + 0.05 * broad + 0.015 * mottle;
-            let low = mix(silt, sand, smoothstep(0.03, 0.09, hb));
+            let low = mix(silt, sand, smoothstep(0.0, 0.04, hb));
             let green = mix(grass, moss, 0.5 + 0.5 * mottle);
-            let mut c = mix(low, green, smoothstep(0.10, 0.17, hb));
+            let mut c = mix(low, green, smoothstep(0.045, 0.10, hb));
             c = mix(c, scrub, smoothstep(0.38, 0.50, hb) * (0.6 + 0.4 * broad));
             c = mix(c, brown, smoothstep(0.50, 0.62, hb));
             c = mix(c, rock, smoothstep(0.62, 0.74, hb));

@@ -5,12 +5,13 @@
 //! cargo run --release -p make-assets                      # write assets/
 //! cargo run --release -p make-assets -- --preview a.png   # cockpit from the pilot's seat
 //! cargo run --release -p make-assets -- --preview-world b.png
+//! cargo run --release -p make-assets -- --preview-terrain c.png   # shaded, from above
 //! ```
 //! `--assets DIR` picks another asset folder (default: the workspace's `assets/`). Previews read
 //! the files already written there. See `docs/assets.md`.
 //!
 //! Modules: `noise` (seeded PRNG and value noise), `mesh` and `shapes` (geometry), `paint`
-//! (textures), `cockpit`, `world` and `enemy` (the assets), `sky` (the skybox cubemap), `sprites` (glow and explosion sheet), `export` (OBJ/MTL/PNG writers), `check`
+//! (textures), `cockpit`, `world` and `enemy` (the assets), `sky` (the skybox cubemap), `terrain` (the flight terrain's heightfield and maps), `sprites` (glow and explosion sheet), `export` (OBJ/MTL/PNG writers), `check`
 //! (read back with `engine::assets`), `preview` (drawn with `engine::render`).
 
 mod check;
@@ -24,6 +25,7 @@ mod preview;
 mod shapes;
 mod sky;
 mod sprites;
+mod terrain;
 mod world;
 
 use std::path::{Path, PathBuf};
@@ -42,6 +44,7 @@ struct Args {
     assets: Option<PathBuf>,
     preview: Option<PathBuf>,
     preview_world: Option<PathBuf>,
+    preview_terrain: Option<PathBuf>,
 }
 
 fn parse_args() -> Result<Args> {
@@ -57,9 +60,10 @@ fn parse_args() -> Result<Args> {
             "--assets" => args.assets = Some(value("--assets")?),
             "--preview" => args.preview = Some(value("--preview")?),
             "--preview-world" => args.preview_world = Some(value("--preview-world")?),
+            "--preview-terrain" => args.preview_terrain = Some(value("--preview-terrain")?),
             "-h" | "--help" => {
                 println!(
-                    "usage: make-assets [--assets DIR] [--preview OUT.png] [--preview-world OUT.png]"
+                    "usage: make-assets [--assets DIR] [--preview OUT.png] [--preview-world OUT.png] [--preview-terrain OUT.png]"
                 );
                 std::process::exit(0);
             }
@@ -76,7 +80,7 @@ fn main() -> Result<()> {
             .join("../..")
             .join("assets")
     });
-    if args.preview.is_none() && args.preview_world.is_none() {
+    if args.preview.is_none() && args.preview_world.is_none() && args.preview_terrain.is_none() {
         return generate(&assets);
     }
     if let Some(out) = &args.preview {
@@ -84,6 +88,9 @@ fn main() -> Result<()> {
     }
     if let Some(out) = &args.preview_world {
         preview_world(&assets, out)?;
+    }
+    if let Some(out) = &args.preview_terrain {
+        preview_terrain(out)?;
     }
     Ok(())
 }
@@ -126,6 +133,7 @@ fn generate(assets: &Path) -> Result<()> {
         total += size;
         println!("  {:>9} bytes  {}", size, path.display());
     }
+    total += generate_terrain(&assets.join("terrain"))?;
     println!("total {:.2} MB", total as f64 / 1e6);
     Ok(())
 }
@@ -150,6 +158,42 @@ fn generate_sky(dir: &Path) -> Result<u64> {
     check::written_sky(dir, &faces)?;
     println!("  checked with the engine's cubemap loader");
     Ok(total)
+}
+
+/// Writes the flight terrain into `dir` and reads its images back. Returns the bytes written.
+fn generate_terrain(dir: &Path) -> Result<u64> {
+    let start = std::time::Instant::now();
+    let t = terrain::build()?;
+    println!(
+        "terrain: {0}x{0} heights, {1}x{1} colour and normal maps, {2:.0} ms",
+        t.side,
+        terrain::MAP_SIDE,
+        start.elapsed().as_secs_f64() * 1e3
+    );
+    let mut total = 0;
+    for path in terrain::write(dir, &t)? {
+        let size = std::fs::metadata(&path).map(|m| m.len()).unwrap_or(0);
+        total += size;
+        println!("  {:>9} bytes  {}", size, path.display());
+    }
+    terrain::check(dir, &t)?;
+    println!("  terrain images read back and checked");
+    Ok(total)
+}
+
+/// The flight terrain from straight above, shaded by a low sun through its normal map:
+/// `out` in colour and `out` with `-relief` before the extension as grey relief.
+fn preview_terrain(out: &Path) -> Result<()> {
+    let t = terrain::build()?;
+    save_preview(&terrain::preview(&t, true), out)?;
+    let stem = out
+        .file_stem()
+        .map(|s| s.to_string_lossy())
+        .unwrap_or_default();
+    save_preview(
+        &terrain::preview(&t, false),
+        &out.with_file_name(format!("{stem}-relief.png")),
+    )
 }
 
 fn save_preview(image: &image::RgbaImage, out: &Path) -> Result<()> {

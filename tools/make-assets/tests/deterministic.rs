@@ -1,4 +1,4 @@
-//! The generator's output (meshes, textures, skybox faces) is byte-for-byte deterministic: two runs into two empty folders write
+//! The generator's output (meshes, textures, skybox faces, sprites, terrain) is byte-for-byte deterministic: two runs into two empty folders write
 //! the same files with the same bytes, and those are exactly the files committed under
 //! `assets/` (so the committed assets are what the generator makes today).
 #![allow(clippy::unwrap_used)]
@@ -46,6 +46,10 @@ fn generate_into(dir: &Path) -> BTreeMap<PathBuf, Vec<u8>> {
         stdout.contains("checked with the engine's cubemap loader"),
         "the skybox is read back by the engine: {stdout}"
     );
+    assert!(
+        stdout.contains("terrain images read back and checked"),
+        "the terrain's images are read back: {stdout}"
+    );
     files_under(dir)
 }
 
@@ -61,8 +65,9 @@ fn two_runs_write_identical_bytes_and_reproduce_the_committed_assets() {
     );
     assert_eq!(
         first.len(),
-        43,
-        "seven sets of five files, six skybox faces and two sprites: {:?}",
+        47,
+        "seven sets of five files, six skybox faces, two sprites and the terrain's descriptor \
+         and three images: {:?}",
         first.keys()
     );
     for (path, bytes) in &first {
