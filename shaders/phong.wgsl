@@ -1,7 +1,7 @@
 // The seed's mesh shaders (assignment 6): transformation in the vertex stage, Phong lighting in
 // world space in the fragment stage, plus the debug views.
 //
-// Bind groups by update frequency: 0 per frame, 1 per texture set (the three maps and the
+// Bind groups by update frequency: 0 per frame, 1 per texture set (the four maps and the
 // sampler), 2 the material constants (one slot per batch, at a dynamic offset); per-instance
 // matrices come in as a vertex buffer stepped per instance. Struct field order matches the
 // `#[repr(C)]` Rust structs: `FrameUniform`/`MaterialUniform` (engine/src/render/pipeline.rs)
@@ -18,7 +18,7 @@ struct Frame {
     // rgb: col_LightAmbient (linear); a unused.
     ambient_color: vec4<f32>,
     // Index of the DebugView: 0 lit, 1 normals, 2 texcoords, 3 world-position, 4 depth,
-    // 5 diffuse, 6 specular, 7 ambient, 8 glow.
+    // 5 diffuse, 6 specular, 7 ambient, 8 glow, 9 normal-mapped.
     debug_view: u32,
     _pad0: u32,
     _pad1: u32,
@@ -31,7 +31,8 @@ struct MaterialConstants {
     c_a: f32,
     c_g: f32,
     shininess: f32,
-    _pad0: f32,
+    // Scale of the normal map's tangential part (the MTL's -bm); 0 is flat.
+    normal_strength: f32,
     _pad1: f32,
     _pad2: f32,
     // rgb: the factors of the maps (the MTL's Kd, Ks, Ke), linear; a unused. A missing map
@@ -47,6 +48,9 @@ struct MaterialConstants {
 @group(1) @binding(1) var specular_texture: texture_2d<f32>;
 @group(1) @binding(2) var glow_texture: texture_2d<f32>;
 @group(1) @binding(3) var material_sampler: sampler;
+// Tangent-space normal map, linear: byte = n × 127 + 128 (x along +u, y towards the top of the
+// image, z out of the surface). A material without one samples (128, 128, 255): flat.
+@group(1) @binding(4) var normal_texture: texture_2d<f32>;
 
 @group(2) @binding(0) var<uniform> material: MaterialConstants;
 
@@ -79,6 +83,20 @@ struct VertexOut {
 fn safe_normalize(v: vec3<f32>) -> vec3<f32> {
     let len = length(v);
     return select(vec3<f32>(0.0), v / len, len > 1e-20);
+}
+
+// The normal-mapped normal. The frame: T = the tangent made orthogonal to N (Gram-Schmidt;
+// it points along +u), B = T × N. In this left-handed space, and with the importer flipping V
+// so that texture rows go down, T × N points towards the top of the image (decreasing
+// texcoord.y), which is where a map's green channel points. Where the tangent is degenerate
+// the geometric normal is kept.
+fn perturbed_normal(n: vec3<f32>, tangent: vec3<f32>, texel: vec3<f32>) -> vec3<f32> {
+    let t = safe_normalize(tangent - n * dot(n, tangent));
+    let b = cross(t, n);
+    let m = (texel * 255.0 - 128.0) / 127.0;
+    let bent = t * (m.x * material.normal_strength) + b * (m.y * material.normal_strength) + n * m.z;
+    let usable = dot(t, t) > 0.5 && dot(bent, bent) > 1e-12;
+    return select(n, normalize(bent), usable);
 }
 
 @vertex
@@ -115,10 +133,12 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         * textureSample(specular_texture, material_sampler, in.texcoord).rgb;
     let mat_glow = material.glow_color.rgb
         * textureSample(glow_texture, material_sampler, in.texcoord).rgb;
+    let normal_texel = textureSample(normal_texture, material_sampler, in.texcoord).rgb;
     let col_light = frame.light_color.rgb;
     let col_light_ambient = frame.ambient_color.rgb;
 
-    let n = safe_normalize(in.world_normal);
+    let n_geometric = safe_normalize(in.world_normal);
+    let n = perturbed_normal(n_geometric, in.world_tangent, normal_texel);
     let l = frame.light_direction.xyz;
     let r = reflect(-l, n);
     let v = safe_normalize(frame.eye.xyz - in.world_position);
@@ -133,7 +153,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
 
     var color: vec3<f32>;
     switch frame.debug_view {
-        case 1u: { color = n * 0.5 + 0.5; }
+        case 1u: { color = n_geometric * 0.5 + 0.5; }
         case 2u: { color = vec3<f32>(in.texcoord, 0.0); }
         case 3u: { color = fract(in.world_position); }
         case 4u: {
@@ -144,6 +164,7 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
         case 6u: { color = specular; }
         case 7u: { color = ambient; }
         case 8u: { color = glow; }
+        case 9u: { color = n * 0.5 + 0.5; }
         default: { color = diffuse + specular + ambient + glow; }
     }
     return vec4<f32>(color, 1.0);

@@ -31,7 +31,7 @@ pub struct Cli {
     #[arg(long, value_name = "FILE")]
     pub input: Option<PathBuf>,
     /// The renderer's debug view: lit, normals, texcoords, world-position, depth, diffuse,
-    /// specular, ambient, glow.
+    /// specular, ambient, glow, normal-mapped.
     #[arg(long, value_name = "NAME", value_parser = parse_debug_view)]
     pub debug_view: Option<engine::render::DebugView>,
     /// Print one JSON line of frame statistics on stdout at exit.

@@ -89,7 +89,7 @@ pub fn game_keys(
     requests.reload_shaders |= keys.just_pressed(KeyCode::F5);
     requests.reload_scene |= keys.just_pressed(KeyCode::F6);
     requests.screenshot |= keys.just_pressed(KeyCode::F12);
-    const DIGITS: [KeyCode; 9] = [
+    const DIGITS: [KeyCode; 10] = [
         KeyCode::Digit1,
         KeyCode::Digit2,
         KeyCode::Digit3,
@@ -99,6 +99,7 @@ pub fn game_keys(
         KeyCode::Digit7,
         KeyCode::Digit8,
         KeyCode::Digit9,
+        KeyCode::Digit0,
     ];
     for (key, v) in DIGITS.into_iter().zip(DebugView::ALL) {
         if keys.just_pressed(key) && *view != v {
@@ -150,6 +151,8 @@ mod tests {
         assert_eq!(*app.world().resource::<DebugView>(), DebugView::Normals);
         press(&mut app, KeyCode::Digit9);
         assert_eq!(*app.world().resource::<DebugView>(), DebugView::Glow);
+        press(&mut app, KeyCode::Digit0);
+        assert_eq!(*app.world().resource::<DebugView>(), DebugView::NormalMapped);
         press(&mut app, KeyCode::Escape);
         assert!(!app.world().resource::<UiState>().flying);
         assert!(

@@ -322,7 +322,7 @@ fn debug_view(ui: &mut egui::Ui, world: &mut World) {
         return;
     };
     let mut view = current;
-    egui::ComboBox::from_label("debug view (1–9)")
+    egui::ComboBox::from_label("debug view (1–9, 0)")
         .selected_text(view.name())
         .show_ui(ui, |ui| {
             for v in DebugView::ALL {

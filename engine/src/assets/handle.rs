@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use bevy_ecs::resource::Resource;
 
 use super::error::TextureError;
-use super::texture::{TextureData, TextureRole, load_texture};
+use super::texture::{TextureData, TextureRole, load_texture_for_role};
 
 /// A typed index into an [`Assets<T>`]. Copy it freely. Indices are never reused: after
 /// [`Assets::remove`] a handle simply finds nothing.
@@ -228,7 +228,7 @@ impl Assets<TextureData> {
     ) -> (Handle<TextureData>, Option<TextureError>) {
         let mut failure = None;
         let handle = self.get_or_load_tagged(path, role as u32 + 1, |p| {
-            Ok::<_, TextureError>(match load_texture(p, role.color_space(), max_dimension) {
+            Ok::<_, TextureError>(match load_texture_for_role(p, role, max_dimension) {
                 Ok(t) => t,
                 Err(e) => {
                     log::warn!("{e}; using the {role:?} fallback texture");

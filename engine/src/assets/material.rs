@@ -1,5 +1,5 @@
-//! Materials from MTL files (through tobj): diffuse, specular and glow maps and factors, the
-//! specular exponent, and texture paths resolved safely inside the asset root.
+//! Materials from MTL files (through tobj): diffuse, specular, glow and normal maps and factors,
+//! the specular exponent, and texture paths resolved safely inside the asset root.
 
 use std::collections::HashMap;
 use std::io::Cursor;
@@ -34,6 +34,15 @@ pub struct Material {
     pub specular_texture: Option<PathBuf>,
     /// `map_Ke`, sampled as sRGB.
     pub glow_texture: Option<PathBuf>,
+    /// The tangent-space normal map: `norm`, else `map_Bump` / `map_bump` / `bump` (the last of
+    /// those in the material wins), sampled as linear. A greyscale image is a height map and is
+    /// converted to a normal map when loaded
+    /// ([`load_texture_for_role`](super::load_texture_for_role)). `None` (also when the file is
+    /// missing, with a warning) means flat: the geometric normal.
+    pub normal_texture: Option<PathBuf>,
+    /// How strongly the normal map bends the normal: the map line's `-bm` option; default 1,
+    /// 0 is flat. Scales the map's tangential part.
+    pub normal_strength: f32,
 }
 
 impl Default for Material {
@@ -48,28 +57,40 @@ impl Default for Material {
             diffuse_texture: None,
             specular_texture: None,
             glow_texture: None,
+            normal_texture: None,
+            normal_strength: 1.0,
         }
     }
 }
 
-/// Removes MTL texture options (`-s 1 1 1`, `-clamp on`, `-bm 0.5`, ...) and returns the file
-/// name that follows them (which may contain spaces).
-pub(crate) fn strip_texture_options(raw: &str) -> String {
-    let tokens: Vec<&str> = raw.split_whitespace().collect();
-    let mut i = 0;
+/// The options that take arguments (`(min, max)` of them) in an MTL map line.
+fn texture_option_arity(token: &str) -> Option<(usize, usize)> {
+    Some(match token {
+        "-blendu" | "-blendv" | "-cc" | "-clamp" | "-imfchan" | "-type" | "-bm" | "-boost"
+        | "-texres" | "-colorspace" => (1, 1),
+        "-mm" => (2, 2),
+        "-o" | "-s" | "-t" => (1, 3),
+        _ => return None,
+    })
+}
+
+/// Splits an MTL map line's tokens from `i` on into options: returns the index after the
+/// last option and the value of `-bm` if one was given.
+fn take_texture_options(tokens: &[&str], mut i: usize) -> (usize, Option<f32>) {
+    let mut bm = None;
     while let Some(tok) = tokens.get(i) {
-        let (min, max) = match *tok {
-            "-blendu" | "-blendv" | "-cc" | "-clamp" | "-imfchan" | "-type" | "-bm" | "-boost"
-            | "-texres" => (1, 1),
-            "-mm" => (2, 2),
-            "-o" | "-s" | "-t" => (1, 3),
-            _ => break,
+        let Some((min, max)) = texture_option_arity(tok) else {
+            break;
         };
+        let is_bm = *tok == "-bm";
         i += 1;
         let mut taken = 0;
         while taken < max {
             match tokens.get(i) {
                 Some(t) if taken < min || t.parse::<f32>().is_ok() => {
+                    if is_bm && taken == 0 {
+                        bm = t.parse::<f32>().ok().filter(|v| v.is_finite());
+                    }
                     i += 1;
                     taken += 1;
                 }
@@ -77,7 +98,36 @@ pub(crate) fn strip_texture_options(raw: &str) -> String {
             }
         }
     }
-    tokens.get(i..).unwrap_or_default().join(" ")
+    (i, bm)
+}
+
+/// Parses an MTL map line (after its key): the file name (which may contain spaces) and the
+/// `-bm` bump multiplier. Options may come before the name or, as some exporters write them,
+/// after it (`bump.jpg -bm 1.5`).
+pub(crate) fn parse_texture_reference(raw: &str) -> (String, Option<f32>) {
+    let tokens: Vec<&str> = raw.split_whitespace().collect();
+    let (start, mut bm) = take_texture_options(&tokens, 0);
+    let mut end = tokens.len();
+    // Trailing options: the first known option after at least one name token whose options
+    // run to the end of the line.
+    for j in start + 1..tokens.len() {
+        if texture_option_arity(tokens[j]).is_some() {
+            let (stop, trailing_bm) = take_texture_options(&tokens, j);
+            if stop == tokens.len() {
+                end = j;
+                bm = trailing_bm.or(bm);
+                break;
+            }
+        }
+    }
+    let name = tokens.get(start..end).unwrap_or_default().join(" ");
+    (name, bm)
+}
+
+/// Removes MTL texture options (`-s 1 1 1`, `-clamp on`, `-bm 0.5`, ..., before or after the
+/// name) and returns the file name (which may contain spaces).
+pub(crate) fn strip_texture_options(raw: &str) -> String {
+    parse_texture_reference(raw).0
 }
 
 /// Normalises `.` and `..` lexically (without touching the file system).
@@ -196,7 +246,7 @@ fn sanitize_mtl(text: &str) -> (String, Vec<usize>) {
                 out.push_str(&format!("newmtl <unnamed {unnamed}>\n"));
                 continue;
             }
-            k if k.starts_with("map_") || k == "bump" || k == "disp" || k == "refl" => {
+            k if k.starts_with("map_") || matches!(k, "bump" | "norm" | "disp" | "refl") => {
                 !rest.is_empty()
             }
             _ => true,
@@ -309,6 +359,12 @@ fn convert(
     let (diffuse_texture, _) = texture(m.diffuse_texture.as_ref(), "diffuse");
     let (specular_texture, spec_ok) = texture(m.specular_texture.as_ref(), "specular");
     let (glow_texture, glow_ok) = texture(m.unknown_param.get("map_Ke"), "glow");
+    // `norm` is the explicit normal map; tobj gives `map_Bump`, `map_bump` and `bump` as one.
+    let normal_raw = m.unknown_param.get("norm").or(m.normal_texture.as_ref());
+    let (normal_texture, _) = texture(normal_raw, "normal");
+    let normal_strength = normal_raw
+        .and_then(|raw| parse_texture_reference(raw).1)
+        .unwrap_or(1.0);
     let spec_named = m.specular_texture.is_some();
     let glow_named = m.unknown_param.contains_key("map_Ke");
     let pick = |factor: Option<[f32; 3]>, named: bool, ok: bool| -> [f32; 3] {
@@ -330,6 +386,8 @@ fn convert(
         diffuse_texture,
         specular_texture,
         glow_texture,
+        normal_texture,
+        normal_strength,
     }
 }
 
@@ -435,5 +493,71 @@ mod tests {
             .unwrap()
             .0;
         assert_eq!(mats.len(), 2, "both materials survive");
+    }
+
+    /// Writes `mtl` and the named texture files into a temp dir and converts its materials.
+    fn materials_from(mtl: &str, files: &[&str]) -> (tempfile::TempDir, Vec<Material>, ImportReport) {
+        let dir = tempfile::tempdir().unwrap();
+        for f in files {
+            std::fs::write(dir.path().join(f), b"x").unwrap();
+        }
+        let path = dir.path().join("m.mtl");
+        std::fs::write(&path, mtl).unwrap();
+        let mut report = ImportReport::default();
+        let mats: Vec<Material> = parse_mtl_file(&path, &mut report)
+            .iter()
+            .map(|m| convert(m, dir.path(), dir.path(), &path, &mut report))
+            .collect();
+        (dir, mats, report)
+    }
+
+    #[test]
+    fn normal_maps_come_from_norm_map_bump_and_bump_with_options() {
+        let (dir, mats, report) = materials_from(
+            "newmtl a\nnorm -bm 0.5 n.png\n\
+             newmtl b\nmap_Bump -imfchan r -bm 2 my bump.png\n\
+             newmtl c\nbump h.png -bm 1.5\n\
+             newmtl d\nmap_bump -colorspace linear h.png\n\
+             newmtl e\nKd 1 1 1\n",
+            &["n.png", "my bump.png", "h.png"],
+        );
+        let by = |n: &str| mats.iter().find(|m| m.name == n).unwrap();
+        let file = |n: &str| Some(dir.path().join(n));
+        assert_eq!(by("a").normal_texture, file("n.png"));
+        assert_eq!(by("a").normal_strength, 0.5);
+        assert_eq!(by("b").normal_texture, file("my bump.png"));
+        assert_eq!(by("b").normal_strength, 2.0);
+        assert_eq!(by("c").normal_texture, file("h.png"), "options after the name");
+        assert_eq!(by("c").normal_strength, 1.5);
+        assert_eq!(by("d").normal_texture, file("h.png"));
+        assert_eq!(by("d").normal_strength, 1.0, "no -bm: strength 1");
+        assert_eq!(by("e").normal_texture, None);
+        assert!(report.warnings.is_empty(), "{:?}", report.warnings);
+    }
+
+    #[test]
+    fn norm_wins_over_bump_and_a_missing_normal_map_is_a_warning() {
+        let (dir, mats, report) = materials_from(
+            "newmtl a\nbump h.png\nnorm n.png\nnewmtl b\nmap_Bump gone.png\n",
+            &["n.png", "h.png"],
+        );
+        assert_eq!(mats[0].normal_texture, Some(dir.path().join("n.png")));
+        assert_eq!(mats[1].normal_texture, None, "missing file: flat");
+        assert_eq!(report.warnings.len(), 1, "{:?}", report.warnings);
+        let w = &report.warnings[0];
+        assert_eq!(w.kind, WarningKind::TextureMissing);
+        assert!(w.message.contains("normal texture") && w.message.contains("gone.png"), "{w:?}");
+    }
+
+    #[test]
+    fn trailing_words_that_are_not_options_stay_in_the_name() {
+        assert_eq!(
+            parse_texture_reference("bump 01.png"),
+            ("bump 01.png".to_owned(), None)
+        );
+        assert_eq!(
+            parse_texture_reference("-bm 2 bump 01.png"),
+            ("bump 01.png".to_owned(), Some(2.0))
+        );
     }
 }

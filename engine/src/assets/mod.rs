@@ -42,6 +42,7 @@ pub use t3d::{
     T3D_FORMAT_VERSION, T3D_MAGIC, T3dFile, read_t3d, read_t3d_bytes, write_t3d, write_t3d_bytes,
 };
 pub use texture::{
-    ColorSpace, MipLevel, TextureData, TextureRole, load_texture, load_texture_bytes,
+    ColorSpace, FLAT_NORMAL_RGBA, HEIGHT_MAP_SLOPE_SCALE, MipLevel, TextureData, TextureRole,
+    height_to_normal_map, load_texture, load_texture_bytes, load_texture_for_role,
     load_texture_or_fallback,
 };

@@ -14,7 +14,7 @@ use super::io::{MAX_TEXTURE_FILE_BYTES, read_regular_file};
 pub enum ColorSpace {
     /// sRGB-encoded colour (diffuse, glow): upload as `Rgba8UnormSrgb`.
     Srgb,
-    /// Linear data (specular): upload as `Rgba8Unorm`.
+    /// Linear data (specular, normal maps): upload as `Rgba8Unorm`.
     Linear,
 }
 
@@ -24,25 +24,38 @@ pub enum TextureRole {
     Diffuse,
     Specular,
     Glow,
+    /// A tangent-space normal map (`norm`, `map_Bump`, `bump`): RGB bytes `n × 127 + 128` with x
+    /// along +u, y towards the top of the image and z out of the surface. A greyscale image is
+    /// taken as a height map and converted at load (see [`height_to_normal_map`]).
+    Normal,
 }
 
 impl TextureRole {
-    /// Diffuse and glow are sRGB, specular is linear.
+    /// Diffuse and glow are sRGB, specular and normal maps are linear.
     pub fn color_space(self) -> ColorSpace {
         match self {
             TextureRole::Diffuse | TextureRole::Glow => ColorSpace::Srgb,
-            TextureRole::Specular => ColorSpace::Linear,
+            TextureRole::Specular | TextureRole::Normal => ColorSpace::Linear,
         }
     }
 
-    /// The RGBA8 colour of the fallback texture: white diffuse, black specular, black glow.
+    /// The RGBA8 colour of the fallback texture: white diffuse, black specular, black glow,
+    /// flat normal ([`FLAT_NORMAL_RGBA`]).
     pub fn fallback_rgba(self) -> [u8; 4] {
         match self {
             TextureRole::Diffuse => [255, 255, 255, 255],
             TextureRole::Specular | TextureRole::Glow => [0, 0, 0, 255],
+            TextureRole::Normal => FLAT_NORMAL_RGBA,
         }
     }
 }
+
+/// The texel of a flat tangent-space normal map: the unperturbed normal (0, 0, 1).
+pub const FLAT_NORMAL_RGBA: [u8; 4] = [128, 128, 255, 255];
+
+/// How steep a height map's slopes become when it is converted to a normal map: a height step
+/// of the full range (0 → 1) across one texel is a slope of this many units per unit.
+pub const HEIGHT_MAP_SLOPE_SCALE: f32 = 4.0;
 
 /// One mip level: `width * height * 4` bytes of RGBA8, rows top to bottom, no padding.
 #[derive(Debug, Clone, PartialEq)]
@@ -272,6 +285,69 @@ pub fn load_texture(
     load_texture_bytes(path, &bytes, color_space, max_dimension)
 }
 
+/// Whether every texel of the top mip level has equal red, green and blue.
+fn is_greyscale(tex: &TextureData) -> bool {
+    tex.mips
+        .first()
+        .is_some_and(|m| m.data.chunks_exact(4).all(|p| p[0] == p[1] && p[1] == p[2]))
+}
+
+/// Converts a height map (the red channel of `tex`'s top level, 0 low, 255 high; rows top to
+/// bottom) to a tangent-space normal map by central differences, wrapping at the edges as the
+/// sampler repeats: `n = normalize(-k·∂h/∂x, -k·∂h/∂y_up, 1)` with `k` =
+/// [`HEIGHT_MAP_SLOPE_SCALE`], x along +u and y towards the top of the image. Returns a new
+/// linear texture with its mip chain; `None` for a released texture.
+pub fn height_to_normal_map(tex: &TextureData) -> Option<TextureData> {
+    let top = tex.mips.first()?;
+    let (w, h) = (top.width as usize, top.height as usize);
+    let height = |x: usize, y: usize| -> f32 {
+        top.data
+            .get((y * w + x) * 4)
+            .map_or(0.0, |&v| f32::from(v) / 255.0)
+    };
+    let mut data = Vec::with_capacity(w * h * 4);
+    for y in 0..h {
+        for x in 0..w {
+            let dx = (height((x + 1) % w, y) - height((x + w - 1) % w, y)) * 0.5;
+            // Image rows go down; the tangent frame's y goes up.
+            let dy_up = (height(x, (y + h - 1) % h) - height(x, (y + 1) % h)) * 0.5;
+            let n = glam::Vec3::new(
+                -HEIGHT_MAP_SLOPE_SCALE * dx,
+                -HEIGHT_MAP_SLOPE_SCALE * dy_up,
+                1.0,
+            )
+            .normalize();
+            let enc = |c: f32| (c * 127.0 + 128.0).round().clamp(0.0, 255.0) as u8;
+            data.extend_from_slice(&[enc(n.x), enc(n.y), enc(n.z), 255]);
+        }
+    }
+    let mut out = TextureData::from_rgba8(top.width, top.height, data, ColorSpace::Linear)?;
+    out.source_size = tex.source_size;
+    Some(out)
+}
+
+/// Reads a texture for `role` (see [`load_texture`]) in the role's colour space. For
+/// [`TextureRole::Normal`] a greyscale image is a height (bump) map: it is converted to a
+/// tangent-space normal map with [`height_to_normal_map`], and the conversion is logged.
+pub fn load_texture_for_role(
+    path: &Path,
+    role: TextureRole,
+    max_dimension: u32,
+) -> Result<TextureData, TextureError> {
+    let tex = load_texture(path, role.color_space(), max_dimension)?;
+    if role == TextureRole::Normal
+        && is_greyscale(&tex)
+        && let Some(converted) = height_to_normal_map(&tex)
+    {
+        log::info!(
+            "{}: greyscale bump map converted to a tangent-space normal map",
+            path.display()
+        );
+        return Ok(converted);
+    }
+    Ok(tex)
+}
+
 /// Loads a texture for `role`, or its fallback (white diffuse, black specular, black glow) with
 /// the error that caused it. Prefer [`super::Assets::load_texture`], which also warns only once
 /// per path.
@@ -280,7 +356,7 @@ pub fn load_texture_or_fallback(
     role: TextureRole,
     max_dimension: u32,
 ) -> (TextureData, Option<TextureError>) {
-    match load_texture(path, role.color_space(), max_dimension) {
+    match load_texture_for_role(path, role, max_dimension) {
         Ok(t) => (t, None),
         Err(e) => (TextureData::fallback(role), Some(e)),
     }
@@ -405,6 +481,37 @@ mod tests {
         assert_eq!(
             TextureData::fallback(TextureRole::Diffuse).mips[0].data,
             vec![255; 4]
+        );
+    }
+
+    #[test]
+    fn greyscale_normal_map_is_converted_from_heights_and_colour_is_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        // Height rises towards +u (left to right): the normal leans towards -u, not up or down.
+        let ramp = image::GrayImage::from_fn(8, 8, |x, _| image::Luma([(x * 20) as u8]));
+        let grey = dir.path().join("h.png");
+        std::fs::write(&grey, png(image::DynamicImage::ImageLuma8(ramp))).unwrap();
+        let t = load_texture_for_role(&grey, TextureRole::Normal, 64).unwrap();
+        assert_eq!(t.color_space, ColorSpace::Linear);
+        let px = &t.mips[0].data[(3 * 8 + 3) * 4..(3 * 8 + 3) * 4 + 4];
+        assert!(px[0] < 120, "leans to -u: {px:?}");
+        assert!((i32::from(px[1]) - 128).abs() <= 1, "no tilt along v: {px:?}");
+        assert!(px[2] > 200, "mostly out of the surface: {px:?}");
+        // Higher towards the top of the image: the normal leans down the image.
+        let rows = image::GrayImage::from_fn(8, 8, |_, y| image::Luma([(200 - y * 20) as u8]));
+        std::fs::write(&grey, png(image::DynamicImage::ImageLuma8(rows))).unwrap();
+        let t = load_texture_for_role(&grey, TextureRole::Normal, 64).unwrap();
+        let px = &t.mips[0].data[(3 * 8 + 3) * 4..(3 * 8 + 3) * 4 + 4];
+        assert!(px[1] < 120, "rises towards the top: leans down: {px:?}");
+        // A colour image is taken as a normal map as it is.
+        let colour = image::RgbImage::from_pixel(4, 4, image::Rgb([100, 150, 240]));
+        let cpath = dir.path().join("n.png");
+        std::fs::write(&cpath, png(image::DynamicImage::ImageRgb8(colour))).unwrap();
+        let t = load_texture_for_role(&cpath, TextureRole::Normal, 64).unwrap();
+        assert_eq!(&t.mips[0].data[..4], &[100, 150, 240, 255]);
+        assert_eq!(
+            TextureData::fallback(TextureRole::Normal).mips[0].data,
+            FLAT_NORMAL_RGBA
         );
     }
 }

@@ -35,6 +35,7 @@ impl Mesh {
 }
 
 /// The seed's Phong material: three textures, three colours and the weights of the four terms,
+/// plus an optional tangent-space normal map that bends the normal `n` used by every term,
 /// `c_d·mat_d·sat(n·l)·light + c_s·mat_s·sat(r·v)^s·light + c_a·mat_d·ambient + c_g·mat_glow`
 /// with `mat_d = diffuse_color·diffuse_map`, `mat_s = specular_color·specular_map` and
 /// `mat_glow = glow_color·glow_map` (the MTL's `Kd`, `Ks`, `Ke` times `map_Kd`, `map_Ks`,
@@ -59,6 +60,12 @@ pub struct Material {
     pub specular: Option<Handle<TextureData>>,
     /// Self-emission (`mat_glow`), sRGB.
     pub glow: Option<Handle<TextureData>>,
+    /// Tangent-space normal map, linear ([`TextureRole::Normal`](crate::assets::TextureRole));
+    /// `None` samples a flat normal, so the geometric normal is used.
+    pub normal: Option<Handle<TextureData>>,
+    /// How strongly [`Self::normal`] bends the normal (the MTL's `-bm`): scales the map's
+    /// tangential part; 1 as painted, 0 flat.
+    pub normal_strength: f32,
     /// Weight of the diffuse term.
     pub c_d: f32,
     /// Weight of the specular term.
@@ -84,6 +91,8 @@ impl Default for Material {
             diffuse: None,
             specular: None,
             glow: None,
+            normal: None,
+            normal_strength: 1.0,
             c_d: 0.5,
             c_s: 0.4,
             c_a: 0.1,
@@ -145,8 +154,18 @@ impl Material {
             diffuse_color: color(imported.diffuse_factor),
             specular_color: color(imported.specular_factor),
             glow_color: color(imported.glow_factor),
+            normal_strength: if imported.normal_strength.is_finite() {
+                imported.normal_strength
+            } else {
+                defaults.normal_strength
+            },
             ..defaults
         }
+    }
+
+    /// The four maps in bind order: diffuse, specular, glow, normal.
+    pub fn textures(&self) -> [Option<Handle<TextureData>>; 4] {
+        [self.diffuse, self.specular, self.glow, self.normal]
     }
 
     /// The identity used for batching: texture indices and the constants' bit patterns. Two
@@ -159,6 +178,8 @@ impl Material {
             tex(self.diffuse),
             tex(self.specular),
             tex(self.glow),
+            tex(self.normal),
+            self.normal_strength.to_bits(),
             self.c_d.to_bits(),
             self.c_s.to_bits(),
             self.c_a.to_bits(),
@@ -179,7 +200,7 @@ impl Material {
 
 /// A [`Material`] reduced to hashable bits; see [`Material::key`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct MaterialKey(pub [u32; 17]);
+pub struct MaterialKey(pub [u32; 19]);
 
 /// Whether an entity is drawn. Entities without it are visible.
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]
@@ -225,5 +246,15 @@ mod tests {
             (seed.c_d, seed.c_s, seed.c_a, seed.c_g)
         );
         assert_eq!((m.diffuse, m.specular, m.glow), (None, None, None));
+        assert_eq!((m.normal, m.normal_strength), (None, 1.0));
+        let bumpy = crate::assets::Material {
+            normal_strength: 0.25,
+            ..imported
+        };
+        assert_eq!(
+            Material::from_imported(&bumpy, None, None, None).normal_strength,
+            0.25,
+            "-bm becomes the strength"
+        );
     }
 }

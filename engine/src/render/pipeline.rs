@@ -51,8 +51,10 @@ pub struct MaterialUniform {
     pub c_g: f32,
     /// Specular exponent.
     pub shininess: f32,
+    /// Scale of the normal map's tangential part (`Material::normal_strength`).
+    pub normal_strength: f32,
     /// Pads to the next 16 bytes (vectors are 16-byte aligned in uniforms).
-    pub _pad: [f32; 3],
+    pub _pad: [f32; 2],
     /// rgb: `Kd`, the diffuse map's factor (linear); a: 0.
     pub diffuse_color: [f32; 4],
     /// rgb: `Ks`, the specular map's factor (linear); a: 0.
@@ -74,7 +76,8 @@ impl From<&super::components::Material> for MaterialUniform {
             c_a: finite(m.c_a),
             c_g: finite(m.c_g),
             shininess: finite(m.shininess),
-            _pad: [0.0; 3],
+            normal_strength: finite(m.normal_strength),
+            _pad: [0.0; 2],
             diffuse_color: color(m.diffuse_color),
             specular_color: color(m.specular_color),
             glow_color: color(m.glow_color),
@@ -83,13 +86,13 @@ impl From<&super::components::Material> for MaterialUniform {
 }
 
 /// The bind group layouts of the Phong pipelines, by update frequency: 0 per frame, 1 per
-/// texture set (diffuse, specular, glow maps and the sampler), 2 the material constants at a
+/// texture set (diffuse, specular, glow, normal maps and the sampler), 2 the material constants at a
 /// dynamic offset (one slot per batch, rewritten every frame).
 #[derive(Debug)]
 pub struct BindGroupLayouts {
     /// Group 0: [`FrameUniform`].
     pub frame: wgpu::BindGroupLayout,
-    /// Group 1: three 2D textures and a filtering sampler.
+    /// Group 1: four 2D textures (diffuse, specular, glow, normal) and a filtering sampler.
     pub textures: wgpu::BindGroupLayout,
     /// Group 2: [`MaterialUniform`], dynamic offset.
     pub constants: wgpu::BindGroupLayout,
@@ -132,6 +135,7 @@ impl BindGroupLayouts {
                 texture_entry(0),
                 texture_entry(1),
                 texture_entry(2),
+                texture_entry(4),
                 wgpu::BindGroupLayoutEntry {
                     binding: 3,
                     visibility: wgpu::ShaderStages::FRAGMENT,

@@ -81,9 +81,10 @@ struct Resident<T> {
     gpu: T,
 }
 
-/// The textures of a texture bind group: (handle index, generation) of the diffuse, specular and
-/// glow maps; `NO_TEXTURE` where the material has none (the white fallback).
-type TextureSetKey = [(u32, u32); 3];
+/// The textures of a texture bind group: (handle index, generation) of the diffuse, specular,
+/// glow and normal maps; `NO_TEXTURE` where the material has none (the white fallback, or the
+/// flat normal).
+type TextureSetKey = [(u32, u32); 4];
 
 const NO_TEXTURE: (u32, u32) = (u32::MAX, 0);
 
@@ -124,6 +125,8 @@ pub struct Renderer {
     textures: HashMap<Handle<TextureData>, Resident<GpuTexture>>,
     /// What a missing map samples: 1×1 white, so the material's colour alone decides.
     white: GpuTexture,
+    /// What a missing normal map samples: 1×1 (128, 128, 255), the unperturbed normal.
+    flat_normal: GpuTexture,
     texture_sets: HashMap<TextureSetKey, Resident<wgpu::BindGroup>>,
     material_slots: MaterialSlots,
     /// The texture bind group of each batch this frame, in batch order (written by `prepare`).
@@ -223,6 +226,13 @@ impl Renderer {
             wgpu::TextureFormat::Rgba8UnormSrgb,
             "white fallback texture",
         );
+        let flat_normal = GpuTexture::solid(
+            device,
+            &ctx.queue,
+            crate::assets::FLAT_NORMAL_RGBA,
+            wgpu::TextureFormat::Rgba8Unorm,
+            "flat normal fallback texture",
+        );
         let align = u64::from(device.limits().min_uniform_buffer_offset_alignment.max(1));
         let stride = (size_of::<MaterialUniform>() as u64).div_ceil(align) * align;
         let material_slots = MaterialSlots::new(device, &layouts.constants, 16, stride);
@@ -239,6 +249,7 @@ impl Renderer {
             meshes: HashMap::new(),
             textures: HashMap::new(),
             white,
+            flat_normal,
             texture_sets: HashMap::new(),
             material_slots,
             set_keys: Vec::new(),
@@ -682,7 +693,7 @@ impl Renderer {
                 (_, None) => {}
             }
             let m = &batch.material;
-            for t in [m.diffuse, m.specular, m.glow].into_iter().flatten() {
+            for t in m.textures().into_iter().flatten() {
                 self.mark_texture(t, texture_assets);
             }
         }
@@ -844,13 +855,20 @@ impl Renderer {
             // A texture removed from its Assets, or replaced but not yet uploaded, is not used.
             (assets.and_then(|a| a.generation(h)) == Some(r.generation)).then_some((h, r))
         };
-        let maps = [material.diffuse, material.specular, material.glow].map(resident);
+        let maps = material.textures().map(resident);
         let key = maps.map(|m| m.map_or(NO_TEXTURE, |(h, r)| (h.index(), r.generation)));
         if let Some(r) = self.texture_sets.get_mut(&key) {
             r.last_used = frame;
             return key;
         }
-        let view = |i: usize| maps[i].map_or(&self.white.view, |(_, r)| &r.gpu.view);
+        let fallback = |i: usize| {
+            if i == 3 {
+                &self.flat_normal.view
+            } else {
+                &self.white.view
+            }
+        };
+        let view = |i: usize| maps[i].map_or(fallback(i), |(_, r)| &r.gpu.view);
         let bind_group = self
             .ctx
             .device
@@ -873,6 +891,10 @@ impl Renderer {
                     wgpu::BindGroupEntry {
                         binding: 3,
                         resource: wgpu::BindingResource::Sampler(&self.sampler),
+                    },
+                    wgpu::BindGroupEntry {
+                        binding: 4,
+                        resource: wgpu::BindingResource::TextureView(view(3)),
                     },
                 ],
             });
@@ -921,10 +943,7 @@ impl Renderer {
         let mut query = world.query::<(&Mesh, &Material)>();
         for (mesh, material) in query.iter(world) {
             used_meshes.insert(mesh.mesh);
-            for t in [material.diffuse, material.specular, material.glow]
-                .into_iter()
-                .flatten()
-            {
+            for t in material.textures().into_iter().flatten() {
                 used_textures.insert(t);
             }
         }

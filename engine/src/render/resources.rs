@@ -65,7 +65,7 @@ pub enum DebugView {
     /// The full Phong result.
     #[default]
     Lit = 0,
-    /// World normal as colour, `n × 0.5 + 0.5`.
+    /// Geometric world normal (without the normal map) as colour, `n × 0.5 + 0.5`.
     Normals = 1,
     /// Texture coordinates as red and green.
     Texcoords = 2,
@@ -81,11 +81,14 @@ pub enum DebugView {
     Ambient = 7,
     /// The glow term alone.
     Glow = 8,
+    /// The normal the lighting uses (bent by the material's normal map) as colour,
+    /// `n × 0.5 + 0.5`.
+    NormalMapped = 9,
 }
 
 impl DebugView {
     /// Every view, in shader-index order.
-    pub const ALL: [DebugView; 9] = [
+    pub const ALL: [DebugView; 10] = [
         DebugView::Lit,
         DebugView::Normals,
         DebugView::Texcoords,
@@ -95,6 +98,7 @@ impl DebugView {
         DebugView::Specular,
         DebugView::Ambient,
         DebugView::Glow,
+        DebugView::NormalMapped,
     ];
 
     /// The command-line name.
@@ -109,6 +113,7 @@ impl DebugView {
             DebugView::Specular => "specular",
             DebugView::Ambient => "ambient",
             DebugView::Glow => "glow",
+            DebugView::NormalMapped => "normal-mapped",
         }
     }
 
@@ -127,7 +132,7 @@ impl fmt::Display for DebugView {
 /// An unknown debug view name.
 #[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
 #[error(
-    "unknown debug view `{name}`; expected one of lit, normals, texcoords, world-position, depth, diffuse, specular, ambient, glow"
+    "unknown debug view `{name}`; expected one of lit, normals, texcoords, world-position, depth, diffuse, specular, ambient, glow, normal-mapped"
 )]
 pub struct UnknownDebugView {
     /// What was asked for.

@@ -140,6 +140,8 @@ pub struct MaterialOverrides {
     pub specular: Option<Handle<TextureData>>,
     /// Glow texture instead of `map_Ke`.
     pub glow: Option<Handle<TextureData>>,
+    /// Tangent-space normal map instead of `norm` / `map_Bump` / `bump`.
+    pub normal: Option<Handle<TextureData>>,
     /// Diffuse colour instead of `Kd`.
     pub diffuse_color: Option<Vec3>,
     /// Specular colour instead of `Ks`.
@@ -166,6 +168,7 @@ impl Default for MaterialOverrides {
             diffuse: None,
             specular: None,
             glow: None,
+            normal: None,
             diffuse_color: None,
             specular_color: None,
             glow_color: None,

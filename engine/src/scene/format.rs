@@ -156,7 +156,8 @@ pub struct EntityDesc {
 
 /// The seed's Phong material. Textures and colours not given come from the mesh's MTL file
 /// (`map_Kd`/`Kd`, `map_Ks`/`Ks`, `map_Ke`/`Ke`); a texture given here for a role the MTL has no
-/// map for gets a white colour, so the texture decides.
+/// map for gets a white colour, so the texture decides. `normal` replaces the MTL's normal map
+/// (`norm`, `map_Bump` or `bump`) and keeps its `-bm` strength.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields, default)]
 pub struct MaterialDesc {
@@ -166,6 +167,9 @@ pub struct MaterialDesc {
     pub specular: Option<String>,
     /// Glow texture (sRGB).
     pub glow: Option<String>,
+    /// Tangent-space normal map (linear, `n × 127 + 128`, green towards the top of the image),
+    /// relative to the scene file. A greyscale image is taken as a height map.
+    pub normal: Option<String>,
     /// Diffuse weight.
     pub c_d: f32,
     /// Specular weight.
@@ -192,6 +196,7 @@ impl Default for MaterialDesc {
             diffuse: None,
             specular: None,
             glow: None,
+            normal: None,
             c_d: engine.c_d,
             c_s: engine.c_s,
             c_a: engine.c_a,

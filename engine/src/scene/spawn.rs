@@ -473,6 +473,7 @@ impl Loader<'_> {
             diffuse: texture(self, &material.diffuse, TextureRole::Diffuse),
             specular: texture(self, &material.specular, TextureRole::Specular),
             glow: texture(self, &material.glow, TextureRole::Glow),
+            normal: texture(self, &material.normal, TextureRole::Normal),
             diffuse_color: material.diffuse_color.map(Vec3::from),
             specular_color: material.specular_color.map(Vec3::from),
             glow_color: material.glow_color.map(Vec3::from),
@@ -587,7 +588,13 @@ pub(crate) fn part_material(
         TextureRole::Specular,
     );
     let glow = load(overrides.glow, &imported.glow_texture, TextureRole::Glow);
+    let normal = load(
+        overrides.normal,
+        &imported.normal_texture,
+        TextureRole::Normal,
+    );
     let mut m = Material::from_imported(imported, diffuse, specular, glow);
+    m.normal = normal;
     let colour = |given: Option<Vec3>,
                   scene_texture: Option<Handle<TextureData>>,
                   mtl_texture: &Option<PathBuf>,
