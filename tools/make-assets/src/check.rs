@@ -6,7 +6,9 @@
 use std::path::Path;
 
 use anyhow::{Context, Result, bail, ensure};
-use engine::assets::{ImportOptions, TextureRole, import_obj, load_cubemap_folder, load_texture};
+use engine::assets::{
+    ImportOptions, TextureRole, import_obj, load_cubemap_folder, load_texture, load_texture_for_role,
+};
 use image::RgbaImage;
 
 use crate::export::AssetSet;
@@ -75,6 +77,23 @@ pub fn written_set(obj_path: &Path, set: &AssetSet) -> Result<()> {
             .with_context(|| format!("{}: the engine cannot load it", path.display()))?;
         let grey = role == TextureRole::Specular;
         texture_matches(path, &texture.mips[0].data, painted, grey)?;
+    }
+    match (&material.normal_texture, &set.normal) {
+        (Some(path), Some(painted)) => {
+            let texture = load_texture_for_role(path, TextureRole::Normal, u32::MAX)
+                .with_context(|| format!("{}: the engine cannot load it", path.display()))?;
+            ensure!(
+                texture.color_space == TextureRole::Normal.color_space(),
+                "{}: a normal map must be linear",
+                path.display()
+            );
+            texture_matches(path, &texture.mips[0].data, painted, false)?;
+        }
+        (None, None) => {}
+        (found, _) => bail!(
+            "{name}: the engine finds normal map {found:?}, but the set {} one",
+            if set.normal.is_some() { "has" } else { "has no" }
+        ),
     }
     Ok(())
 }

@@ -90,6 +90,19 @@ struct Atlas {
     diffuse: Canvas,
     specular: Canvas,
     glow: Canvas,
+    /// Relief painted alongside the colours (128 the surface, lower grooves, higher raised
+    /// parts), turned into the normal map by [`paint::normal_map`].
+    height: Canvas,
+}
+
+/// The surface level of [`Atlas::height`].
+const SURFACE: u8 = 128;
+/// The slope of a full-range height step across one texel in the cockpit's normal map.
+const RELIEF_SLOPE: f32 = 3.0;
+
+/// A grey height value.
+fn level(v: u8) -> Color {
+    rgb(v, v, v)
 }
 
 impl Atlas {
@@ -132,7 +145,23 @@ impl Atlas {
         self.rect(region(x, y, w, h), rgb(22, 23, 26), 40, paint::BLACK);
         let inner = region(x + 7.0, y + 7.0, w - 14.0, h - 14.0);
         self.rect(inner, rgb(6, 10, 12), 70, rgb(2, 8, 6));
+        // A raised bezel around recessed glass.
+        self.height.rect(x, y, w, h, level(SURFACE + 40));
+        self.height
+            .rect(inner.x, inner.y, inner.w, inner.h, level(SURFACE - 10));
         inner
+    }
+
+    /// A grille of horizontal slots (grooves) over `r`, `pitch` pixels apart.
+    fn grille(&mut self, r: Region, pitch: f32) {
+        let mut y = r.y + pitch * 0.5;
+        while y + 2.0 < r.y + r.h {
+            self.diffuse
+                .rect(r.x + 4.0, y, r.w - 8.0, 2.0, rgb(14, 14, 16));
+            self.height
+                .rect(r.x + 4.0, y, r.w - 8.0, 2.0, level(SURFACE - 60));
+            y += pitch;
+        }
     }
 
     /// Tiles a region with value-noise variation around `base`.
@@ -165,6 +194,15 @@ impl Atlas {
             2.0,
             rgb(30, 31, 35),
         );
+        // The seam is a groove; rivets are domes.
+        self.height.outline(
+            r.x + 2.0,
+            r.y + 2.0,
+            r.w - 4.0,
+            r.h - 4.0,
+            2.0,
+            level(SURFACE - 50),
+        );
         for (cx, cy) in [
             (8.0, 8.0),
             (r.w - 8.0, 8.0),
@@ -175,6 +213,10 @@ impl Atlas {
                 .disc(r.x + cx, r.y + cy, 2.5, rgb(120, 122, 128));
             self.specular
                 .disc(r.x + cx, r.y + cy, 2.5, rgb(200, 200, 200));
+            self.height
+                .disc(r.x + cx, r.y + cy, 3.0, level(SURFACE + 30));
+            self.height
+                .disc(r.x + cx, r.y + cy, 1.8, level(SURFACE + 60));
         }
     }
 }
@@ -221,6 +263,7 @@ fn paint_atlas() -> Atlas {
         diffuse: Canvas::new(ATLAS, rgb(60, 60, 64)),
         specular: Canvas::new(ATLAS, rgb(30, 30, 30)),
         glow: Canvas::new(ATLAS, black),
+        height: Canvas::new(ATLAS, level(SURFACE)),
     };
     let green = rgb(60, 255, 120);
     let cyan = rgb(60, 220, 255);
@@ -264,6 +307,11 @@ fn paint_atlas() -> Atlas {
             );
             a.diffuse
                 .outline(cell.x, cell.y, cell.w, cell.h, 2.0, shade(c, 0.2));
+            // Raised key caps in grooved cells.
+            a.height
+                .rect(cell.x, cell.y, cell.w, cell.h, level(SURFACE + 45));
+            a.height
+                .outline(cell.x, cell.y, cell.w, cell.h, 2.0, level(SURFACE - 40));
             a.glow.outline(cell.x, cell.y, cell.w, cell.h, 2.0, black);
         }
     }
@@ -542,7 +590,20 @@ fn paint_atlas() -> Atlas {
             );
         }
     }
-    a.rect(c.sub(66.0, 20.0, 60.0, 60.0), rgb(20, 20, 22), 30, black);
+    let speaker = c.sub(66.0, 20.0, 60.0, 60.0);
+    a.rect(speaker, rgb(20, 20, 22), 30, black);
+    a.grille(speaker, 6.0);
+    // Panel seams around the hull metal.
+    for r in [METAL, DARK_METAL] {
+        a.height.outline(
+            r.x + 3.0,
+            r.y + 3.0,
+            r.w - 6.0,
+            r.h - 6.0,
+            2.0,
+            level(SURFACE - 50),
+        );
+    }
     a
 }
 
@@ -1071,6 +1132,7 @@ pub fn build() -> AssetSet {
         diffuse: atlas.diffuse.image,
         specular: atlas.specular.image,
         glow: atlas.glow.image,
+        normal: Some(paint::normal_map(&atlas.height.image, RELIEF_SLOPE)),
         shininess: 20.0,
         comment: "Spaceship cockpit. Right-handed OBJ, +Y up; the pilot's eye is at (0, 16, -42)\n\
                   looking along +Z, the pilot's right is -X. Authored for the seed's cockpit transform:\n\

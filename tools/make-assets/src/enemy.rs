@@ -173,6 +173,7 @@ pub fn drone() -> AssetSet {
         diffuse: d.image,
         specular: s.image,
         glow: g.image,
+        normal: None,
         shininess: 48.0,
         comment: "Enemy drone: lathed hull, red eye at the nose (+Z in the engine), two swept\n\
                   fins with red tips, orange engine glow at the back. About 4.6 long, 6 wide."

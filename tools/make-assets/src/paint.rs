@@ -1,6 +1,7 @@
 //! Small drawing helpers on an `image::RgbaImage`: rectangles, circles, rings, thick lines and
 //! 5×7 pixel text. Coordinates are image pixels, `y` down.
 
+use glam::Vec3;
 use image::{Rgba, RgbaImage};
 
 pub type Color = [u8; 4];
@@ -255,4 +256,48 @@ fn glyph(c: char) -> Option<[&'static str; 7]> {
         ],
         _ => return None,
     })
+}
+
+/// The texel of a tangent-space normal (the engine's encoding, `n × 127 + 128`).
+pub fn encode_normal(n: Vec3) -> Color {
+    let n = n.normalize_or(Vec3::Z);
+    let e = |c: f32| (c * 127.0 + 128.0).round().clamp(0.0, 255.0) as u8;
+    [e(n.x), e(n.y), e(n.z), 255]
+}
+
+/// A tangent-space normal map from a height map (red channel, 255 high; rows top to bottom) by
+/// central differences, clamped at the image edges: `n = normalize(-k·∂h/∂x, -k·∂h/∂y_up, 1)`
+/// with `k = slope` (a full-range step across one texel is a slope of `slope`), x along +u, y
+/// towards the top of the image, as the engine's shader reads it.
+pub fn normal_map(height: &RgbaImage, slope: f32) -> RgbaImage {
+    let (w, h) = height.dimensions();
+    let at = |x: i64, y: i64| -> f32 {
+        let x = x.clamp(0, i64::from(w) - 1) as u32;
+        let y = y.clamp(0, i64::from(h) - 1) as u32;
+        f32::from(height.get_pixel(x, y).0[0]) / 255.0
+    };
+    RgbaImage::from_fn(w, h, |x, y| {
+        let (x, y) = (i64::from(x), i64::from(y));
+        let dx = (at(x + 1, y) - at(x - 1, y)) * 0.5;
+        let dy_up = (at(x, y - 1) - at(x, y + 1)) * 0.5;
+        Rgba(encode_normal(Vec3::new(-slope * dx, -slope * dy_up, 1.0)))
+    })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_ridge_leans_its_sides_away_from_its_top() {
+        let mut c = Canvas::new(16, rgb(0, 0, 0));
+        c.rect(6.0, 0.0, 4.0, 16.0, rgb(255, 255, 255));
+        let n = normal_map(&c.image, 2.0);
+        let left = n.get_pixel(5, 8).0;
+        let right = n.get_pixel(10, 8).0;
+        let flat = n.get_pixel(1, 8).0;
+        assert!(left[0] < 128 && right[0] > 128, "{left:?} {right:?}");
+        assert_eq!(flat, [128, 128, 255, 255]);
+        assert_eq!(left[1], 128, "no slope along y");
+    }
 }

@@ -80,6 +80,8 @@ fn spawn_item(app: &mut App, item: &Item) -> Result<()> {
             diffuse: texture(&from_mtl.diffuse_texture, TextureRole::Diffuse)?,
             specular: texture(&from_mtl.specular_texture, TextureRole::Specular)?,
             glow: texture(&from_mtl.glow_texture, TextureRole::Glow)?,
+            normal: texture(&from_mtl.normal_texture, TextureRole::Normal)?,
+            normal_strength: from_mtl.normal_strength,
             shininess: from_mtl.shininess,
             diffuse_color: Vec3::from(from_mtl.diffuse_factor),
             specular_color: Vec3::from(from_mtl.specular_factor),

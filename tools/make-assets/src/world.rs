@@ -140,6 +140,55 @@ fn face_uv(face: usize, d: Vec3) -> Vec2 {
     face_cell(face).at(s.clamp(0.0, 1.0), t.clamp(0.0, 1.0))
 }
 
+/// The fine relief of an asteroid's surface in the direction `d`, in units of its radius: grain
+/// and small bumps below the mesh's resolution (the mesh carries the craters and the shape).
+fn asteroid_relief(spec: &AsteroidSpec, d: Vec3) -> f32 {
+    0.010 * noise::fbm3(d * 9.0, 3, spec.seed + 7) + 0.004 * noise::fbm3(d * 31.0, 2, spec.seed + 17)
+}
+
+/// The unit direction a texel of face `face` maps to, at face coordinates `s`, `t` (0..1 over
+/// the cell, `t` up).
+fn face_direction(face: usize, s: f32, t: f32) -> Vec3 {
+    let (axis, sign, j, k) = face_axes(face);
+    let mut d = Vec3::ZERO;
+    d[axis] = sign;
+    d[j] = (s * 2.0 - 1.0) * FACE_RANGE;
+    d[k] = (t * 2.0 - 1.0) * FACE_RANGE;
+    d.normalize()
+}
+
+/// The asteroid's tangent-space normal map: [`asteroid_relief`] differentiated along each
+/// cell's u and v directions on the sphere, so there are no seams at the cell borders. On the
+/// faces whose (u, v, outward) frame is mirrored (the −X, −Y, −Z cells: u × v points inwards)
+/// the v component is negated, because the engine builds the bitangent as tangent × normal.
+fn asteroid_normal_map(spec: &AsteroidSpec) -> image::RgbaImage {
+    let size = ASTEROID_TEXTURE;
+    let (cw, ch) = (size as f32 / 3.0, size as f32 / 2.0);
+    image::RgbaImage::from_fn(size, size, |x, y| {
+        let (fx, fy) = (x as f32 + 0.5, y as f32 + 0.5);
+        let (col, row) = ((fx / cw) as usize, (fy / ch) as usize);
+        let face = (row * 3 + col.min(2)).min(5);
+        let s = (fx - col as f32 * cw) / cw;
+        let t = 1.0 - (fy - row as f32 * ch) / ch;
+        let (ds, dt) = (1.0 / cw, 1.0 / ch);
+        let slope = |a: Vec3, b: Vec3| {
+            let run = (b - a).length().max(1e-6);
+            (asteroid_relief(spec, b) - asteroid_relief(spec, a)) / run
+        };
+        let du = slope(
+            face_direction(face, s - ds, t),
+            face_direction(face, s + ds, t),
+        );
+        let dv = slope(
+            face_direction(face, s, t - dt),
+            face_direction(face, s, t + dt),
+        );
+        let (_, sign, _, _) = face_axes(face);
+        let n = Vec3::new(-du, -dv * sign, 1.0);
+        image::Rgba(paint::encode_normal(n))
+    })
+}
+
 pub fn asteroid(spec: &AsteroidSpec) -> AssetSet {
     let craters = craters(spec);
     let mut shape = shapes::icosphere(4);
@@ -212,10 +261,12 @@ pub fn asteroid(spec: &AsteroidSpec) -> AssetSet {
         diffuse: diffuse.image,
         specular: specular.image,
         glow: glow.image,
+        normal: Some(asteroid_normal_map(spec)),
         shininess: 10.0,
         comment: format!(
             "Asteroid {}: noise-displaced icosphere, radius about {} units, centred on the origin.\n\
-             UVs: cube-face projection into a 3x2 atlas; the textures are painted from the same noise.",
+             UVs: cube-face projection into a 3x2 atlas; the textures are painted from the same noise,\n\
+             the normal map from fine relief the mesh is too coarse to carry.",
             spec.name, spec.radius
         ),
     }
@@ -523,6 +574,7 @@ pub fn station() -> AssetSet {
         diffuse: d.image,
         specular: s.image,
         glow: g.image,
+        normal: None,
         shininess: 40.0,
         comment:
             "Ring space station: hub along +Y, habitat ring of radius 44, spokes, a mast with\n\
@@ -630,6 +682,7 @@ pub fn terrain() -> AssetSet {
         diffuse: d.image,
         specular: s.image,
         glow: g.image,
+        normal: None,
         shininess: 8.0,
         comment: format!(
             "Planet surface tile: {TERRAIN_QUADS}x{TERRAIN_QUADS} heightfield, {TERRAIN_SIZE} units square,\n\
