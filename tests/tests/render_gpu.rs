@@ -163,14 +163,42 @@ fn each_debug_view_matches_golden() -> Result<()> {
     let mut app = cube_scene();
     let mut failures = Vec::new();
     let mut images = Vec::new();
+    // The cube scene has no normal maps: there the normal-mapped view must show the geometric
+    // normal. Its golden comes from the bumpy quad instead.
+    let mut geometric = None;
     for view in DebugView::ALL {
         app.insert_resource(view);
         let img = capture(&mut r, &mut app);
+        if view == DebugView::NormalMapped {
+            assert_eq!(
+                Some(&img),
+                geometric.as_ref(),
+                "without a normal map the normal-mapped view equals the normals view"
+            );
+            continue;
+        }
+        if view == DebugView::Normals {
+            geometric = Some(img.clone());
+        }
         if let Err(e) = check_golden(&format!("view_{}", view.name()), &img) {
             failures.push(e.to_string());
         }
         images.push(img);
     }
+    // A fresh renderer: GPU copies are keyed by handle, and every App's handles start at 0.
+    let mut r = renderer(&ctx);
+    let mut bumpy = bump_quad_scene(Some(bumps_normal_map()));
+    bumpy.insert_resource(DebugView::NormalMapped);
+    let img = capture(&mut r, &mut bumpy);
+    if let Err(e) = check_golden("view_normal-mapped", &img) {
+        failures.push(e.to_string());
+    }
+    bumpy.insert_resource(DebugView::Normals);
+    assert_ne!(
+        capture(&mut r, &mut bumpy),
+        img,
+        "with a normal map the normal-mapped view differs from the geometric normals"
+    );
     for i in 0..images.len() {
         for j in i + 1..images.len() {
             assert_ne!(
@@ -401,6 +429,8 @@ fn centre_pixel_equals_the_phong_formula_for_lit_and_each_term() -> Result<()> {
                 diffuse: add(d, ColorSpace::Srgb),
                 specular: add(s, ColorSpace::Linear),
                 glow: add(g, ColorSpace::Srgb),
+                normal: None,
+                normal_strength: 1.0,
                 c_d: 0.5,
                 c_s: 0.4,
                 c_a: 0.1,
@@ -787,5 +817,184 @@ fn real_cockpit_renders_from_the_pilot_seat() -> Result<()> {
         covered > (w * h / 4) as usize,
         "the cockpit must fill much of the view, covers {covered} pixels"
     );
+    Ok(())
+}
+
+// ---------------------------------------------------------------- normal maps
+
+/// Encodes a tangent-space normal as the engine's normal-map texel (`n × 127 + 128`).
+fn encode_normal(n: Vec3) -> [u8; 4] {
+    let n = n.normalize();
+    let e = |c: f32| (c * 127.0 + 128.0).round().clamp(0.0, 255.0) as u8;
+    [e(n.x), e(n.y), e(n.z), 255]
+}
+
+/// Cells of [`bumps_normal_map`] per side.
+const BUMP_CELLS: u32 = 4;
+
+/// Where `(u, v)` (v growing down the image) lies in its bump cell: x along +u, y towards the
+/// top of the image, both -1..1.
+fn bump_cell_position(u: f32, v: f32) -> (f32, f32) {
+    let local = |t: f32| (t * BUMP_CELLS as f32).fract() * 2.0 - 1.0;
+    (local(u), -local(v))
+}
+
+/// 4×4 round bumps (height `0.8·(1 − r²)` in each cell), as an analytic 64×64 normal map.
+fn bumps_normal_map() -> TextureData {
+    let size = 64u32;
+    let mut data = Vec::new();
+    for y in 0..size {
+        for x in 0..size {
+            let (u, v) = (
+                (x as f32 + 0.5) / size as f32,
+                (y as f32 + 0.5) / size as f32,
+            );
+            let (cx, cy) = bump_cell_position(u, v);
+            let inside = cx * cx + cy * cy < 1.0;
+            // n = normalize(-∂h/∂x, -∂h/∂y, 1) with ∂h/∂x = -1.6·x.
+            let n = if inside {
+                Vec3::new(1.6 * cx, 1.6 * cy, 1.0)
+            } else {
+                Vec3::Z
+            };
+            data.extend(encode_normal(n));
+        }
+    }
+    TextureData::from_rgba8(size, size, data, ColorSpace::Linear).expect("64x64")
+}
+
+/// A matte white quad facing the camera, lit from +u (+X) and the front, with `normal` as its
+/// normal map (and optionally explicit vertex normals instead of the quad's own).
+fn normal_quad_scene_with(normal: Option<TextureData>, vertex_normal: Option<Vec3>) -> App {
+    let mut app = app();
+    let world = app.world_mut();
+    let mut mesh = quad();
+    if let Some(n) = vertex_normal {
+        for v in &mut mesh.vertices {
+            v.normal = n.normalize().to_array();
+        }
+    }
+    let mesh = world.resource_mut::<Assets<MeshData>>().add(mesh);
+    let normal = normal.map(|t| world.resource_mut::<Assets<TextureData>>().add(t));
+    world.spawn((
+        Mesh::new(mesh),
+        Material {
+            normal,
+            c_d: 0.8,
+            c_a: 0.1,
+            ..Material::default()
+        },
+        Transform::IDENTITY,
+    ));
+    world.insert_resource(DirectionalLight {
+        direction: Vec3::new(1.0, 0.35, -0.8),
+        color: Vec3::ONE,
+    });
+    camera_at(&mut app, Vec3::new(0.0, 0.0, -2.6), Vec3::ZERO);
+    app
+}
+
+fn bump_quad_scene(normal: Option<TextureData>) -> App {
+    normal_quad_scene_with(normal, None)
+}
+
+
+#[test]
+fn normal_mapped_bumps_are_lit_on_the_side_facing_the_light() -> Result<()> {
+    let Some(ctx) = gpu("normal_mapped_bumps_are_lit_on_the_side_facing_the_light") else {
+        return Ok(());
+    };
+    let mut r = renderer(&ctx);
+    let mut bumpy = bump_quad_scene(Some(bumps_normal_map()));
+    let lit = capture(&mut r, &mut bumpy);
+    bumpy.insert_resource(DebugView::Texcoords);
+    let uv = capture(&mut r, &mut bumpy);
+    let mut flat = bump_quad_scene(None);
+    let flat_img = capture(&mut renderer(&ctx), &mut flat);
+    // Mean red of the bumps' +u-facing and -u-facing sides, and of the flat quad there.
+    let (mut toward, mut away, mut flat_sum, mut n_toward, mut n_away) = (0.0, 0.0, 0.0, 0, 0);
+    for (x, y, p) in uv.enumerate_pixels() {
+        if p[2] != 0 || (p[0] == 0 && p[1] == 0) {
+            continue; // not the quad (the clear colour or an edge)
+        }
+        let (cx, cy) = bump_cell_position(srgb_to_linear(p[0]), srgb_to_linear(p[1]));
+        if cy.abs() > 0.3 {
+            continue;
+        }
+        let red = f32::from(lit.get_pixel(x, y)[0]);
+        if (0.3..0.7).contains(&cx) {
+            toward += red;
+            n_toward += 1;
+            flat_sum += f32::from(flat_img.get_pixel(x, y)[0]);
+        } else if (-0.7..-0.3).contains(&cx) {
+            away += red;
+            n_away += 1;
+        }
+    }
+    assert!(n_toward > 100 && n_away > 100, "{n_toward} / {n_away} samples");
+    let (toward, away, flat_mean) = (
+        toward / n_toward as f32,
+        away / n_away as f32,
+        flat_sum / n_toward as f32,
+    );
+    assert!(
+        toward > flat_mean + 10.0 && flat_mean > away + 10.0,
+        "light from +u: +u sides {toward:.1} > flat {flat_mean:.1} > -u sides {away:.1}"
+    );
+    check_golden("normal_mapped", &lit)
+}
+
+#[test]
+fn a_normal_map_slope_lights_like_geometry_with_that_slope() -> Result<()> {
+    let Some(ctx) = gpu("a_normal_map_slope_lights_like_geometry_with_that_slope") else {
+        return Ok(());
+    };
+    let mut r = renderer(&ctx);
+    // Rising towards +u and towards the top of the image: leaning to -u and down.
+    let slope = Vec3::new(-0.5, -0.3, 1.0);
+    let map = TextureData::solid(encode_normal(slope), ColorSpace::Linear);
+    let mut mapped = bump_quad_scene(Some(map));
+    let mapped_img = capture(&mut r, &mut mapped);
+    // The quad's frame: T = +X (u), B = +Y (top of the image), N = -Z.
+    let world_normal = Vec3::X * slope.x + Vec3::Y * slope.y - Vec3::Z * slope.z;
+    // Fresh renderers: GPU copies are keyed by handle, and every App's handles start at 0.
+    let mut geometry = normal_quad_scene_with(None, Some(world_normal));
+    let geometry_img = capture(&mut renderer(&ctx), &mut geometry);
+    let mut flat = bump_quad_scene(None);
+    let flat_img = capture(&mut renderer(&ctx), &mut flat);
+    let centre = (W / 2, H / 2);
+    let (a, b, f) = (
+        *mapped_img.get_pixel(centre.0, centre.1),
+        *geometry_img.get_pixel(centre.0, centre.1),
+        *flat_img.get_pixel(centre.0, centre.1),
+    );
+    for c in 0..3 {
+        assert!(
+            a[c].abs_diff(b[c]) <= 2,
+            "normal map {a:?} vs tilted geometry {b:?}"
+        );
+    }
+    assert!(a[0].abs_diff(f[0]) > 10, "the slope changes the shading: {a:?} vs {f:?}");
+    Ok(())
+}
+
+#[test]
+fn a_flat_normal_map_renders_like_none() -> Result<()> {
+    let Some(ctx) = gpu("a_flat_normal_map_renders_like_none") else {
+        return Ok(());
+    };
+    let mut r = renderer(&ctx);
+    let flat_map = TextureData::solid(engine::assets::FLAT_NORMAL_RGBA, ColorSpace::Linear);
+    let mut with = bump_quad_scene(Some(flat_map));
+    let with_img = capture(&mut r, &mut with);
+    let mut without = bump_quad_scene(None);
+    let without_img = capture(&mut renderer(&ctx), &mut without);
+    let worst = with_img
+        .pixels()
+        .zip(without_img.pixels())
+        .flat_map(|(a, b)| (0..4).map(move |c| a[c].abs_diff(b[c])))
+        .max()
+        .unwrap_or(0);
+    assert!(worst <= 1, "a flat normal map changes a channel by {worst}/255");
     Ok(())
 }
