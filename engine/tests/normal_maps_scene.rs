@@ -50,10 +50,12 @@ fn material_of(world: &mut World, name: &str) -> Material {
     found[0]
 }
 
-fn top_texel(world: &World, m: &Material) -> (ColorSpace, Vec<u8>) {
+/// The colour space of `m`'s normal map and its texel (2, 2), away from the wrapping edges.
+fn inner_texel(world: &World, m: &Material) -> (ColorSpace, Vec<u8>) {
     let assets = world.resource::<Assets<TextureData>>();
     let t = assets.get(m.normal.unwrap()).unwrap();
-    (t.color_space, t.mips[0].data[..4].to_vec())
+    let i = (2 * t.width as usize + 2) * 4;
+    (t.color_space, t.mips[0].data[i..i + 4].to_vec())
 }
 
 #[test]
@@ -82,7 +84,7 @@ fn mtl_bump_and_scene_normal_override_reach_the_material() {
 
     let from_mtl = material_of(&mut world, "from-mtl");
     assert_eq!(from_mtl.normal_strength, 0.5, "-bm 0.5");
-    let (space, texel) = top_texel(&world, &from_mtl);
+    let (space, texel) = inner_texel(&world, &from_mtl);
     assert_eq!(space, ColorSpace::Linear, "normal maps are not sRGB");
     assert!(
         texel[0] < 128 && texel[2] > 128,
@@ -91,8 +93,15 @@ fn mtl_bump_and_scene_normal_override_reach_the_material() {
 
     let overridden = material_of(&mut world, "overridden");
     assert_ne!(overridden.normal, from_mtl.normal);
-    assert_eq!(overridden.normal_strength, 0.5, "the MTL's strength is kept");
-    let (space, texel) = top_texel(&world, &overridden);
+    assert_eq!(
+        overridden.normal_strength, 0.5,
+        "the MTL's strength is kept"
+    );
+    let (space, texel) = inner_texel(&world, &overridden);
     assert_eq!(space, ColorSpace::Linear);
-    assert_eq!(texel, vec![200, 128, 220, 255], "a colour map is used as it is");
+    assert_eq!(
+        texel,
+        vec![200, 128, 220, 255],
+        "a colour map is used as it is"
+    );
 }

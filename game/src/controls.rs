@@ -152,7 +152,10 @@ mod tests {
         press(&mut app, KeyCode::Digit9);
         assert_eq!(*app.world().resource::<DebugView>(), DebugView::Glow);
         press(&mut app, KeyCode::Digit0);
-        assert_eq!(*app.world().resource::<DebugView>(), DebugView::NormalMapped);
+        assert_eq!(
+            *app.world().resource::<DebugView>(),
+            DebugView::NormalMapped
+        );
         press(&mut app, KeyCode::Escape);
         assert!(!app.world().resource::<UiState>().flying);
         assert!(

@@ -898,7 +898,6 @@ fn bump_quad_scene(normal: Option<TextureData>) -> App {
     normal_quad_scene_with(normal, None)
 }
 
-
 #[test]
 fn normal_mapped_bumps_are_lit_on_the_side_facing_the_light() -> Result<()> {
     let Some(ctx) = gpu("normal_mapped_bumps_are_lit_on_the_side_facing_the_light") else {
@@ -931,7 +930,10 @@ fn normal_mapped_bumps_are_lit_on_the_side_facing_the_light() -> Result<()> {
             n_away += 1;
         }
     }
-    assert!(n_toward > 100 && n_away > 100, "{n_toward} / {n_away} samples");
+    assert!(
+        n_toward > 100 && n_away > 100,
+        "{n_toward} / {n_away} samples"
+    );
     let (toward, away, flat_mean) = (
         toward / n_toward as f32,
         away / n_away as f32,
@@ -974,7 +976,10 @@ fn a_normal_map_slope_lights_like_geometry_with_that_slope() -> Result<()> {
             "normal map {a:?} vs tilted geometry {b:?}"
         );
     }
-    assert!(a[0].abs_diff(f[0]) > 10, "the slope changes the shading: {a:?} vs {f:?}");
+    assert!(
+        a[0].abs_diff(f[0]) > 10,
+        "the slope changes the shading: {a:?} vs {f:?}"
+    );
     Ok(())
 }
 
@@ -995,6 +1000,9 @@ fn a_flat_normal_map_renders_like_none() -> Result<()> {
         .flat_map(|(a, b)| (0..4).map(move |c| a[c].abs_diff(b[c])))
         .max()
         .unwrap_or(0);
-    assert!(worst <= 1, "a flat normal map changes a channel by {worst}/255");
+    assert!(
+        worst <= 1,
+        "a flat normal map changes a channel by {worst}/255"
+    );
     Ok(())
 }

@@ -496,7 +496,10 @@ mod tests {
     }
 
     /// Writes `mtl` and the named texture files into a temp dir and converts its materials.
-    fn materials_from(mtl: &str, files: &[&str]) -> (tempfile::TempDir, Vec<Material>, ImportReport) {
+    fn materials_from(
+        mtl: &str,
+        files: &[&str],
+    ) -> (tempfile::TempDir, Vec<Material>, ImportReport) {
         let dir = tempfile::tempdir().unwrap();
         for f in files {
             std::fs::write(dir.path().join(f), b"x").unwrap();
@@ -527,7 +530,11 @@ mod tests {
         assert_eq!(by("a").normal_strength, 0.5);
         assert_eq!(by("b").normal_texture, file("my bump.png"));
         assert_eq!(by("b").normal_strength, 2.0);
-        assert_eq!(by("c").normal_texture, file("h.png"), "options after the name");
+        assert_eq!(
+            by("c").normal_texture,
+            file("h.png"),
+            "options after the name"
+        );
         assert_eq!(by("c").normal_strength, 1.5);
         assert_eq!(by("d").normal_texture, file("h.png"));
         assert_eq!(by("d").normal_strength, 1.0, "no -bm: strength 1");
@@ -546,7 +553,10 @@ mod tests {
         assert_eq!(report.warnings.len(), 1, "{:?}", report.warnings);
         let w = &report.warnings[0];
         assert_eq!(w.kind, WarningKind::TextureMissing);
-        assert!(w.message.contains("normal texture") && w.message.contains("gone.png"), "{w:?}");
+        assert!(
+            w.message.contains("normal texture") && w.message.contains("gone.png"),
+            "{w:?}"
+        );
     }
 
     #[test]

@@ -495,7 +495,10 @@ mod tests {
         assert_eq!(t.color_space, ColorSpace::Linear);
         let px = &t.mips[0].data[(3 * 8 + 3) * 4..(3 * 8 + 3) * 4 + 4];
         assert!(px[0] < 120, "leans to -u: {px:?}");
-        assert!((i32::from(px[1]) - 128).abs() <= 1, "no tilt along v: {px:?}");
+        assert!(
+            (i32::from(px[1]) - 128).abs() <= 1,
+            "no tilt along v: {px:?}"
+        );
         assert!(px[2] > 200, "mostly out of the surface: {px:?}");
         // Higher towards the top of the image: the normal leans down the image.
         let rows = image::GrayImage::from_fn(8, 8, |_, y| image::Luma([(200 - y * 20) as u8]));

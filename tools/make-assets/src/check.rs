@@ -7,7 +7,8 @@ use std::path::Path;
 
 use anyhow::{Context, Result, bail, ensure};
 use engine::assets::{
-    ImportOptions, TextureRole, import_obj, load_cubemap_folder, load_texture, load_texture_for_role,
+    ImportOptions, TextureRole, import_obj, load_cubemap_folder, load_texture,
+    load_texture_for_role,
 };
 use image::RgbaImage;
 
@@ -92,7 +93,11 @@ pub fn written_set(obj_path: &Path, set: &AssetSet) -> Result<()> {
         (None, None) => {}
         (found, _) => bail!(
             "{name}: the engine finds normal map {found:?}, but the set {} one",
-            if set.normal.is_some() { "has" } else { "has no" }
+            if set.normal.is_some() {
+                "has"
+            } else {
+                "has no"
+            }
         ),
     }
     Ok(())

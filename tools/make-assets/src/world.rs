@@ -143,7 +143,8 @@ fn face_uv(face: usize, d: Vec3) -> Vec2 {
 /// The fine relief of an asteroid's surface in the direction `d`, in units of its radius: grain
 /// and small bumps below the mesh's resolution (the mesh carries the craters and the shape).
 fn asteroid_relief(spec: &AsteroidSpec, d: Vec3) -> f32 {
-    0.010 * noise::fbm3(d * 9.0, 3, spec.seed + 7) + 0.004 * noise::fbm3(d * 31.0, 2, spec.seed + 17)
+    0.010 * noise::fbm3(d * 9.0, 3, spec.seed + 7)
+        + 0.004 * noise::fbm3(d * 31.0, 2, spec.seed + 17)
 }
 
 /// The unit direction a texel of face `face` maps to, at face coordinates `s`, `t` (0..1 over

@@ -61,8 +61,9 @@ fn two_runs_write_identical_bytes_and_reproduce_the_committed_assets() {
     );
     assert_eq!(
         first.len(),
-        43,
-        "seven sets of five files, six skybox faces and two sprites: {:?}",
+        47,
+        "seven sets of five files, normal maps for the cockpit and the three asteroids, six \
+         skybox faces and two sprites: {:?}",
         first.keys()
     );
     for (path, bytes) in &first {
