@@ -119,6 +119,8 @@ pub struct Renderer {
     sampler: wgpu::Sampler,
     pipelines: Pipelines,
     skybox: passes::skybox::SkyboxPass,
+    /// The [`Terrain`](crate::terrain::Terrain): heights, maps, patch selection.
+    terrain: passes::terrain::TerrainPass,
     /// `None`: a mesh without triangles (never drawn).
     meshes: HashMap<Handle<MeshData>, Resident<Option<GpuMesh>>>,
     textures: HashMap<Handle<TextureData>, Resident<GpuTexture>>,
@@ -227,6 +229,7 @@ impl Renderer {
         let stride = (size_of::<MaterialUniform>() as u64).div_ceil(align) * align;
         let material_slots = MaterialSlots::new(device, &layouts.constants, 16, stride);
         let skybox = passes::skybox::SkyboxPass::new(device)?;
+        let terrain = passes::terrain::TerrainPass::new(device, &layouts.frame)?;
         let sprites = passes::sprites::SpritePass::new(device)?;
         Ok(Self {
             ctx: ctx.clone(),
@@ -236,6 +239,7 @@ impl Renderer {
             sampler,
             pipelines,
             skybox,
+            terrain,
             meshes: HashMap::new(),
             textures: HashMap::new(),
             white,
@@ -277,6 +281,15 @@ impl Renderer {
     /// The instance buffer's capacity, in instances (it only grows).
     pub fn instance_capacity(&self) -> u64 {
         self.instances.capacity()
+    }
+
+    /// The terrain's GPU bytes (heights and maps) and its patch instance buffer capacity
+    /// (grow-only): both bounded however the camera moves.
+    pub fn terrain_resources(&self) -> (u64, u64) {
+        (
+            self.terrain.resident_bytes(),
+            self.terrain.instance_capacity(),
+        )
     }
 
     /// The HUD vertex buffer's capacity, in vertices (it only grows; 0 before the first HUD).
@@ -470,6 +483,15 @@ impl Renderer {
         {
             self.log_gpu_assets();
         }
+        if self
+            .terrain
+            .prepare(&self.ctx, world, camera.as_ref(), target.format, samples)
+        {
+            log::info!(
+                "terrain: {:.1} MB on the GPU",
+                self.terrain.resident_bytes() as f64 / 1e6
+            );
+        }
         let Some(batches) = world.get_resource::<RenderBatches>() else {
             return Err(RenderError::MissingRenderPlugin);
         };
@@ -553,6 +575,8 @@ impl Renderer {
             a: f64::from(clear.w),
         };
         let sky = self.skybox.draw_item(target.format, samples);
+        let terrain = self.terrain.draw_item(target.format, samples);
+        let terrain_frame = terrain.map_or_else(Default::default, |_| self.terrain.frame());
         let mut draw_calls = passes::world::record(
             encoder,
             color,
@@ -560,6 +584,7 @@ impl Renderer {
             clear,
             inputs,
             &world_items,
+            terrain.as_ref(),
             sky.as_ref(),
         );
         if let Some(sprites) = world
@@ -596,7 +621,9 @@ impl Renderer {
 
         if let Some(mut stats) = world.get_resource_mut::<FrameStats>() {
             stats.draw_calls = draw_calls;
-            stats.triangles = triangles;
+            stats.triangles = triangles + terrain_frame.triangles;
+            stats.terrain_triangles = terrain_frame.triangles;
+            stats.terrain_nodes = terrain_frame.nodes;
             stats.encode = encode;
         }
         let mut assets = self.gpu_assets();

@@ -156,8 +156,12 @@ pub struct FrameStats {
     pub batches: u32,
     /// Instances extracted.
     pub instances: u32,
-    /// Triangles drawn, over all instances.
+    /// Triangles drawn, over all instances (the terrain's included).
     pub triangles: u64,
+    /// Triangles of the terrain's patches (part of `triangles`).
+    pub terrain_triangles: u64,
+    /// Terrain patches (CDLOD nodes or quarters) drawn.
+    pub terrain_nodes: u32,
     /// Sprite and particle instances laid out for the sprite pass (written by
     /// `sprite::finish_sprites`).
     pub sprites: u32,

@@ -26,9 +26,14 @@
 //! and the two edges coincide. The same bound keeps neighbours within one level of each
 //! other. `terrain::lod::tests` checks both from many viewpoints.
 //!
-//! **Budget.** The defaults (`grid` 16, `range_factor` 2.0, `morph_fraction` 0.3) draw at most
-//! 300,000 triangles from any viewpoint over a 1025² and a 4097² field with culling off (see
-//! the tests); about 50 patches per level band.
+//! **Budget.** The defaults: `grid` 16 (512 triangles a patch, so culling is fine-grained and
+//! a quarter is 128), `range_factor` 5 (`range(0)` = 5 leaf widths; each level then draws
+//! about 100 patches in its band, quads stay a similar size on screen at every distance) and
+//! `morph_fraction` 0.3. A 1025² field has 7 levels, a 4097² field 9. With culling off (the
+//! worst case) the tests' rolling hills (4096 wide, 400 high) draw at most 147,200 triangles
+//! over 1025² and 222,080 over 4097² from any of their viewpoints, under the 300,000 budget;
+//! the frustum keeps about a quarter of that. The count grows with `range_factor`² and with
+//! the number of levels, so a larger field needs no other setting.
 //!
 //! Everything here is in the terrain's local space: the field centred on the origin, heights
 //! from 0 to `height_scale`. Callers subtract the terrain's translation from the camera and
@@ -51,7 +56,7 @@ impl Default for LodSettings {
     fn default() -> Self {
         Self {
             grid: 16,
-            range_factor: 2.0,
+            range_factor: 5.0,
             morph_fraction: 0.3,
         }
     }

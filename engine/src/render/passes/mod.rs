@@ -4,6 +4,7 @@ pub mod cockpit;
 pub mod hud;
 pub mod skybox;
 pub mod sprites;
+pub mod terrain;
 pub mod world;
 
 use super::gpu_mesh::GpuMesh;

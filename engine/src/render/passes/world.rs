@@ -1,6 +1,7 @@
-//! The world pass: clears colour and depth, draws the world layer, then the skybox (if any)
-//! where no geometry is. Its depth is stored for the sprite pass that follows.
+//! The world pass: clears colour and depth, draws the world layer, then the terrain (if any),
+//! then the skybox (if any) where no geometry is. Its depth is stored for the sprite pass that follows.
 use super::skybox::{self, SkyboxDraw};
+use super::terrain::{self, TerrainDraw};
 use super::{ColorTarget, DrawItem, PassInputs, draw};
 
 /// Records the world pass. With MSAA the colour is stored unresolved for the cockpit pass,
@@ -13,6 +14,7 @@ pub fn record(
     clear: wgpu::Color,
     inputs: PassInputs<'_>,
     items: &[DrawItem<'_>],
+    terrain: Option<&TerrainDraw<'_>>,
     sky: Option<&SkyboxDraw<'_>>,
 ) -> u32 {
     let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -38,6 +40,7 @@ pub fn record(
         occlusion_query_set: None,
         multiview_mask: None,
     });
-    let calls = draw(&mut pass, inputs, items);
+    let calls = draw(&mut pass, inputs, items)
+        + terrain.map_or(0, |t| terrain::draw(&mut pass, inputs.frame, t));
     calls + sky.map_or(0, |sky| skybox::draw(&mut pass, sky))
 }
