@@ -77,6 +77,7 @@ pub fn build_app(debug_view: DebugView) -> App {
         RenderPlugin,
         HudPlugin,
         scene::ScenePlugin,
+        engine::terrain::TerrainPlugin,
     ));
     app.add_plugins((controls::ControlsPlugin, combat::CombatPlugin));
     app.insert_resource(debug_view);

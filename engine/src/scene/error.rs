@@ -78,6 +78,17 @@ pub enum SceneError {
         #[source]
         source: Box<ModelError>,
     },
+    /// The scene's `terrain` descriptor or one of its images could not be loaded.
+    #[error("{}:{line}: cannot load the terrain: {source}", path.display())]
+    Terrain {
+        /// The scene file.
+        path: PathBuf,
+        /// 1-based line of the `terrain` field.
+        line: usize,
+        /// Why; names the descriptor or image.
+        #[source]
+        source: Box<crate::terrain::TerrainError>,
+    },
     /// The scene's `skybox` folder could not be loaded as a cubemap.
     #[error("{}:{line}: cannot load the skybox: {source}", path.display())]
     Skybox {
@@ -108,7 +119,8 @@ impl SceneError {
             SceneError::Parse { path, .. }
             | SceneError::Invalid { path, .. }
             | SceneError::Mesh { path, .. }
-            | SceneError::Skybox { path, .. } => path,
+            | SceneError::Skybox { path, .. }
+            | SceneError::Terrain { path, .. } => path,
             SceneError::Model(m) => m.path(),
         }
     }
@@ -142,6 +154,13 @@ pub enum ReloadError {
         path: PathBuf,
         /// The importer's warning, `file:line: what`.
         message: String,
+    },
+    /// An edited terrain file could not be loaded.
+    #[error("hot reload kept the last good terrain: {source}")]
+    Terrain {
+        /// Why; names the file.
+        #[source]
+        source: crate::terrain::TerrainError,
     },
     /// An edited skybox face could not be loaded (or no longer matches the others).
     #[error("hot reload kept the last good skybox: {source}")]

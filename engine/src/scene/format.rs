@@ -25,6 +25,12 @@ pub struct SceneFile {
     /// −Y, +Z, −Z; sRGB). `None`: the clear colour shows.
     #[serde(default)]
     pub skybox: Option<String>,
+    /// A heightfield terrain: `Some((file: "../terrain/terrain.ron", position: (0, -300, 0)))`,
+    /// the descriptor relative to the scene file, the field's centre at `position` (see
+    /// [`TerrainDesc`](super::TerrainDesc) for the optional material and LOD fields). `None`:
+    /// no terrain.
+    #[serde(default)]
+    pub terrain: Option<super::terrain::TerrainDesc>,
     /// Named entities.
     #[serde(default)]
     pub entities: Vec<EntityDesc>,

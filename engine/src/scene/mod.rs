@@ -16,6 +16,7 @@ mod prefab;
 mod reload;
 mod skybox;
 mod spawn;
+mod terrain;
 
 pub use components::{
     FALLBACK_MAX_TEXTURE_DIMENSION, MaterialOverrides, ModelCache, ModelPart, PlayerCamera,
@@ -30,6 +31,7 @@ pub use format::{
 pub use prefab::Prefab;
 pub use reload::{HotReload, ReloadReport, hot_reload, reload_changed_assets};
 pub use spawn::{PreparedScene, apply_scene, prepare_scene, spawn_model, sun_direction};
+pub use terrain::TerrainDesc;
 
 use crate::app::{App, Plugin, PreUpdate};
 use bevy_ecs::prelude::*;

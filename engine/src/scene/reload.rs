@@ -82,6 +82,7 @@ enum Target {
     Model(PathBuf),
     Texture(Handle<TextureData>),
     Skybox(Handle<CubemapData>),
+    Terrain(Handle<crate::terrain::TerrainData>),
 }
 
 fn watched(world: &World) -> Vec<(PathBuf, Target)> {
@@ -102,6 +103,9 @@ fn watched(world: &World) -> Vec<(PathBuf, Target)> {
     }
     for (path, handle) in super::skybox::watched_faces(world) {
         out.push((path, Target::Skybox(handle)));
+    }
+    for (path, handle) in super::terrain::watched_files(world) {
+        out.push((path, Target::Terrain(handle)));
     }
     out
 }
@@ -140,6 +144,7 @@ pub fn reload_changed_assets(world: &mut World) -> ReloadReport {
     let mut models: Vec<PathBuf> = Vec::new();
     let mut textures: Vec<(PathBuf, Handle<TextureData>)> = Vec::new();
     let mut skies: Vec<(PathBuf, Handle<CubemapData>)> = Vec::new();
+    let mut terrains: Vec<(PathBuf, Handle<crate::terrain::TerrainData>)> = Vec::new();
     let limit_changed = {
         let mut state = world.get_resource_or_insert_with(HotReload::default);
         for (path, target) in files {
@@ -161,6 +166,11 @@ pub fn reload_changed_assets(world: &mut World) -> ReloadReport {
                 Target::Skybox(handle) => {
                     if !skies.iter().any(|(_, h)| *h == handle) {
                         skies.push((path, handle));
+                    }
+                }
+                Target::Terrain(handle) => {
+                    if !terrains.iter().any(|(_, h)| *h == handle) {
+                        terrains.push((path, handle));
                     }
                 }
             }
@@ -192,6 +202,23 @@ pub fn reload_changed_assets(world: &mut World) -> ReloadReport {
             Err(source) => {
                 let broken = source.path().to_path_buf();
                 fail(world, &broken, ReloadError::Skybox { source }, &mut report);
+            }
+        }
+    }
+    for (path, handle) in terrains {
+        match super::terrain::reload(world, handle) {
+            Ok(()) => {
+                let files = super::terrain::watched_files(world);
+                if let Some(mut state) = world.get_resource_mut::<HotReload>() {
+                    for (file, _) in &files {
+                        state.broken.remove(file);
+                    }
+                }
+                fixed(world, &path, &mut report);
+            }
+            Err(source) => {
+                let broken = source.path().to_path_buf();
+                fail(world, &broken, ReloadError::Terrain { source }, &mut report);
             }
         }
     }

@@ -61,6 +61,8 @@ pub struct PreparedScene {
     warnings: Vec<String>,
     /// The `skybox` field's cubemap, loaded (not yet in any store).
     skybox: Option<CubemapData>,
+    /// The `terrain` field's data, loaded (not yet in any store).
+    terrain: Option<super::terrain::LoadedTerrain>,
 }
 
 /// Reads, parses, validates and loads the scene at `path` into `world`'s asset stores, without
@@ -85,6 +87,10 @@ pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, Sc
             &text,
             &loader.dir.join(folder),
         )?),
+        None => None,
+    };
+    let terrain = match &file.terrain {
+        Some(desc) => Some(super::terrain::load(path, &text, &loader.dir, desc)?),
         None => None,
     };
     let mut plans = Vec::with_capacity(file.entities.len());
@@ -124,6 +130,7 @@ pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, Sc
         effects,
         warnings,
         skybox,
+        terrain,
     })
 }
 
@@ -180,6 +187,7 @@ pub fn apply_scene(world: &mut World, scene: PreparedScene) -> Entity {
     });
     apply_lights(world, &scene.file);
     super::skybox::apply(world, scene.skybox);
+    super::terrain::apply(world, scene.terrain);
     world.insert_resource(SceneInfo {
         path: scene.path.clone(),
         names: scene.file.entities.iter().map(|e| e.name.clone()).collect(),
