@@ -1,0 +1,140 @@
+//! CDLOD patch selection (`engine::terrain::lod::select`, frustum culling on) for a camera
+//! flying a path over a 1025² and a 4097² field, against a floor in the same run: a plain loop
+//! over every leaf node testing its distance (`lod::leaves_in_range`, no tree, no culling).
+//! The fields are a cheap sum of sines (not diamond-square), 4096 units wide, 400 high.
+//! Prints the triangles selected along the path (median and worst). Target: one selection
+//! <= 0.2 ms.
+//!
+//! `cargo bench -p engine-bench --bench terrain`
+
+use std::hint::black_box;
+use std::time::{Duration, Instant};
+
+use criterion::Criterion;
+use engine::terrain::TerrainData;
+use engine::terrain::lod::{self, LodSettings, LodTree, Patch};
+use glam::{Mat4, Vec3, Vec4};
+
+fn field(side: u32) -> TerrainData {
+    let size = 4096.0;
+    TerrainData::from_fn(side, size, 400.0, |x, z| {
+        let u = x / size * std::f32::consts::TAU;
+        let v = z / size * std::f32::consts::TAU;
+        (0.5 + 0.25 * (1.3 * u).sin() * (1.1 * v).cos()
+            + 0.12 * (3.7 * u + 0.4).sin() * (2.9 * v + 1.0).sin()
+            + 0.06 * (9.1 * u).cos() * (7.3 * v + 0.3).sin()
+            + 0.03 * (23.0 * u + v).sin())
+        .clamp(0.0, 1.0)
+    })
+    .expect("field")
+}
+
+/// 64 viewpoints along a loop over the field, low (20 above the ground) to high (1500),
+/// looking ahead and down.
+fn path(data: &TerrainData) -> Vec<(Vec3, [Vec4; 6])> {
+    (0..64)
+        .map(|i| {
+            let t = i as f32 / 64.0 * std::f32::consts::TAU;
+            let (x, z) = (1500.0 * t.cos(), 1500.0 * (2.0 * t).sin() * 0.8);
+            let ground = data.height_at(x, z).unwrap_or(0.0);
+            let eye = Vec3::new(x, ground + 20.0 + 1480.0 * (0.5 - 0.5 * (3.0 * t).cos()), z);
+            let forward = Vec3::new(-t.sin(), -0.25, 1.6 * (2.0 * t).cos()).normalize();
+            let view = glam::camera::lh::view::look_to_mat4(eye, forward, Vec3::Y);
+            let proj: Mat4 =
+                glam::camera::lh::proj::directx::perspective(1.0, 16.0 / 9.0, 0.5, 20_000.0);
+            (eye, lod::frustum_planes(proj * view))
+        })
+        .collect()
+}
+
+fn median(mut f: impl FnMut(), runs: usize) -> Duration {
+    let mut times: Vec<Duration> = (0..runs)
+        .map(|_| {
+            let start = Instant::now();
+            f();
+            start.elapsed()
+        })
+        .collect();
+    times.sort_unstable();
+    times[runs / 2]
+}
+
+fn main() {
+    let mut c = Criterion::default().configure_from_args();
+    let mut report = Vec::new();
+    for side in [1025u32, 4097] {
+        let data = field(side);
+        let tree = LodTree::new(&data, LodSettings::default()).expect("tree");
+        let views = path(&data);
+        let mut patches: Vec<Patch> = Vec::new();
+        let mut tris: Vec<u64> = views
+            .iter()
+            .map(|(eye, planes)| {
+                lod::select(&tree, *eye, Some(planes), &mut patches);
+                lod::triangles(&tree, &patches)
+            })
+            .collect();
+        let worst_unculled = views
+            .iter()
+            .map(|(eye, _)| {
+                lod::select(&tree, *eye, None, &mut patches);
+                lod::triangles(&tree, &patches)
+            })
+            .max()
+            .unwrap_or(0);
+        tris.sort_unstable();
+        let mut g = c.benchmark_group(format!("terrain_{side}"));
+        g.sample_size(20);
+        g.measurement_time(Duration::from_secs(3));
+        g.bench_function("select_path_64", |b| {
+            b.iter(|| {
+                for (eye, planes) in &views {
+                    lod::select(&tree, black_box(*eye), Some(planes), &mut patches);
+                    black_box(patches.len());
+                }
+            })
+        });
+        g.bench_function("floor_all_leaves_64", |b| {
+            b.iter(|| {
+                for (eye, _) in &views {
+                    black_box(lod::leaves_in_range(&tree, black_box(*eye)));
+                }
+            })
+        });
+        g.finish();
+        let select = median(
+            || {
+                for (eye, planes) in &views {
+                    lod::select(&tree, black_box(*eye), Some(planes), &mut patches);
+                    black_box(patches.len());
+                }
+            },
+            51,
+        ) / views.len() as u32;
+        let floor = median(
+            || {
+                for (eye, _) in &views {
+                    black_box(lod::leaves_in_range(&tree, black_box(*eye)));
+                }
+            },
+            51,
+        ) / views.len() as u32;
+        report.push(format!(
+            "{side}²: {} levels, range0 {:.0}; selection {:.1} µs median per viewpoint, floor \
+             (all {} leaves) {:.1} µs ({:.1}x); triangles culled median {} worst {}, unculled \
+             worst {}",
+            tree.levels,
+            tree.ranges[0],
+            select.as_secs_f64() * 1e6,
+            tree.nodes_per_side(0).pow(2),
+            floor.as_secs_f64() * 1e6,
+            floor.as_secs_f64() / select.as_secs_f64().max(1e-12),
+            tris[tris.len() / 2],
+            tris[tris.len() - 1],
+            worst_unculled
+        ));
+    }
+    for line in report {
+        println!("{line}");
+    }
+}
