@@ -215,7 +215,8 @@ mod tests {
         let scene = scenes.join("s.ron");
         std::fs::write(
             &scene,
-            "(\n  terrain: Some((file: \"../terrain/terrain.ron\", position: (10, -30, 0), c_s: 0.2)),\n)\n",
+            "(\n  terrain: Some((file: \"../terrain/terrain.ron\", position: (10, -30, 0), \
+             c_s: 0.2)),\n)\n",
         )
         .unwrap();
         let mut world = World::new();

@@ -47,7 +47,10 @@ pub enum TerrainError {
         source: image::ImageError,
     },
     /// The height image is not 16-bit greyscale.
-    #[error("{}: the height image must be 16-bit greyscale (Luma16), found {found}", path.display())]
+    #[error(
+        "{}: the height image must be 16-bit greyscale (Luma16), found {found}",
+        path.display()
+    )]
     NotLuma16 {
         /// The height image.
         path: PathBuf,

@@ -123,7 +123,8 @@ pub struct LodTree {
 pub enum LodError {
     /// `grid` is not a power of two in 4..=256, or the field has fewer than 4 quads a side.
     #[error(
-        "terrain LOD grid {grid} must be a power of two in 4..=256 (field of {quads} quads a side, at least 4)"
+        "terrain LOD grid {grid} must be a power of two in 4..=256 (field of {quads} quads a \
+         side, at least 4)"
     )]
     BadGrid {
         /// The grid asked for.

@@ -13,8 +13,8 @@
 //! The GPU copy (heights, maps, the bind group) is keyed by (entity, handle, generation): a new
 //! or replaced terrain is uploaded and the previous copy dropped, no terrain drops it; the
 //! colour and normal maps' CPU texels are released after upload (the heights stay for
-//! [`Terrain::height_at`]). New LOD settings rebuild only the quadtree. Patch instances go through a grow-only buffer, so a steady
-//! frame allocates nothing.
+//! [`Terrain::height_at`]). New LOD settings rebuild only the quadtree. Patch instances go
+//! through a grow-only buffer, so a steady frame allocates nothing.
 use super::super::context::GpuContext;
 use super::super::grow_buffer::GrowBuffer;
 use super::super::pipeline::{DEPTH_FORMAT, create_module, create_render_pipeline_checked};
@@ -176,6 +176,8 @@ pub struct TerrainPass {
     frame: TerrainFrame,
     active: bool,
     warned: Option<(Handle<TerrainData>, u32)>,
+    /// LOD settings that failed to build a tree (so they are not rebuilt every frame).
+    rejected_lod: Option<crate::terrain::LodSettings>,
 }
 
 impl TerrainPass {
@@ -251,6 +253,7 @@ impl TerrainPass {
             frame: TerrainFrame::default(),
             active: false,
             warned: None,
+            rejected_lod: None,
         })
     }
 
@@ -270,9 +273,10 @@ impl TerrainPass {
     }
 
     /// Prepares this frame's terrain: follows the first entity with a [`Terrain`] (uploading
-    /// its data when the entity, handle or generation changed and dropping the old copy; dropping it when there is none), selects the patches for `camera` (culled
-    /// against its frustum), writes them and the uniform. Reads [`Terrain`],
-    /// [`GlobalTransform`] and [`Assets<TerrainData>`]. Returns whether it uploaded.
+    /// its data when the entity, handle or generation changed and dropping the old copy;
+    /// dropping it when there is none), selects the patches for `camera` (culled against its
+    /// frustum), writes them and the uniform. Reads [`Terrain`], [`GlobalTransform`] and
+    /// [`Assets<TerrainData>`]. Returns whether it uploaded.
     pub fn prepare(
         &mut self,
         ctx: &GpuContext,
@@ -309,6 +313,7 @@ impl TerrainPass {
         // New LOD settings need a new tree only (the heights on the GPU stay).
         if let Some(resident) = self.resident.as_mut()
             && resident.tree.settings != terrain.lod
+            && self.rejected_lod != Some(terrain.lod)
         {
             let data = world
                 .get_resource::<Assets<TerrainData>>()
@@ -316,13 +321,12 @@ impl TerrainPass {
             match data.map(|d| LodTree::new(d, terrain.lod)) {
                 Some(Ok(tree)) => resident.tree = tree,
                 Some(Err(e)) => {
-                    if self.warned != Some((key.1, key.2)) {
-                        self.warned = Some((key.1, key.2));
-                        log::error!(
-                            "terrain {}: {e}; keeping the last LOD settings",
-                            key.1.index()
-                        );
-                    }
+                    // Logged once; not retried until the settings change again.
+                    self.rejected_lod = Some(terrain.lod);
+                    log::error!(
+                        "terrain {}: {e}; keeping the last LOD settings",
+                        key.1.index()
+                    );
                 }
                 None => {}
             }

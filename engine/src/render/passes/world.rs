@@ -1,12 +1,15 @@
 //! The world pass: clears colour and depth, draws the world layer, then the terrain (if any),
-//! then the skybox (if any) where no geometry is. Its depth is stored for the sprite pass that follows.
+//! then the skybox (if any) where no geometry is. Its depth is stored for the sprite pass that
+//! follows.
 use super::skybox::{self, SkyboxDraw};
 use super::terrain::{self, TerrainDraw};
 use super::{ColorTarget, DrawItem, PassInputs, draw};
 
 /// Records the world pass. With MSAA the colour is stored unresolved for the cockpit pass,
-/// which resolves it. The sky is drawn last, so only the pixels the world left at the cleared
-/// depth run its shader. Returns the draw calls.
+/// which resolves it. The terrain follows the meshes in the same depth buffer; the sky is drawn
+/// last, so only the pixels the world left at the cleared depth run its shader. Returns the
+/// draw calls.
+#[allow(clippy::too_many_arguments)]
 pub fn record(
     encoder: &mut wgpu::CommandEncoder,
     color: ColorTarget<'_>,
