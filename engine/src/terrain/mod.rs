@@ -11,7 +11,7 @@ pub use components::{Terrain, TerrainClearance, TerrainMaterial};
 pub use data::{TerrainData, TerrainDescriptor};
 pub use error::TerrainError;
 pub use lod::{LodSettings, LodTree, Patch};
-pub use systems::keep_cameras_above_terrain;
+pub use systems::{Ground, keep_cameras_above_terrain};
 
 use crate::app::{App, Plugin, Update};
 use crate::assets::Assets;

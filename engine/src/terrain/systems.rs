@@ -1,10 +1,64 @@
-//! [`keep_cameras_above_terrain`] and its tests.
+//! [`Ground`] (the height query for systems), [`keep_cameras_above_terrain`] and their tests.
 use super::components::{Terrain, TerrainClearance};
 use super::data::TerrainData;
 use crate::assets::Assets;
 use crate::flight::{FlightSettings, FlightState};
 use crate::transform::Transform;
 use bevy_ecs::prelude::*;
+use bevy_ecs::system::SystemParam;
+
+/// The ground under a point, for any system: every [`Terrain`] entity placed by its
+/// [`Transform`]'s translation, with its data from [`Assets<TerrainData>`]. Reads only.
+///
+/// ```
+/// use bevy_ecs::prelude::*;
+/// use engine::terrain::{Ground, Terrain};
+/// use engine::transform::Transform;
+///
+/// #[derive(Component)]
+/// struct Ship;
+///
+/// fn land(ground: Ground, mut ships: Query<&mut Transform, (With<Ship>, Without<Terrain>)>) {
+///     for mut t in &mut ships {
+///         if let Some(h) = ground.height_at(t.translation.x, t.translation.z) {
+///             t.translation.y = t.translation.y.max(h + 1.0);
+///         }
+///     }
+/// }
+///
+/// let mut schedule = Schedule::default();
+/// schedule.add_systems(land);
+/// schedule.run(&mut World::new());
+/// ```
+/// A system that also writes `Transform` must keep its query off the terrain entities
+/// (`Without<Terrain>`), as above.
+#[derive(SystemParam)]
+pub struct Ground<'w, 's> {
+    assets: Option<Res<'w, Assets<TerrainData>>>,
+    terrains: Query<'w, 's, (&'static Terrain, &'static Transform)>,
+}
+
+impl std::fmt::Debug for Ground<'_, '_> {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("Ground")
+            .field("terrains", &self.terrains.iter().len())
+            .field("loaded", &self.assets.is_some())
+            .finish()
+    }
+}
+
+impl Ground<'_, '_> {
+    /// World height of the highest terrain surface at world (x, z), bilinear over the samples
+    /// exactly as the terrain's vertex shader computes it; `None` where no terrain lies under
+    /// the point (or none is loaded).
+    pub fn height_at(&self, x: f32, z: f32) -> Option<f32> {
+        let assets = self.assets.as_deref()?;
+        self.terrains
+            .iter()
+            .filter_map(|(t, at)| t.height_at(assets, at.translation, x, z))
+            .reduce(f32::max)
+    }
+}
 
 /// Lifts every flying camera (an entity with [`FlightSettings`]) that is less than
 /// [`TerrainClearance`] above a terrain's surface back to that clearance, and stops its
@@ -14,21 +68,16 @@ use bevy_ecs::prelude::*;
 /// never under the ground.
 pub fn keep_cameras_above_terrain(
     clearance: Option<Res<TerrainClearance>>,
-    assets: Option<Res<Assets<TerrainData>>>,
-    terrains: Query<(&Terrain, &Transform), Without<FlightSettings>>,
-    mut cameras: Query<(&mut Transform, Option<&mut FlightState>), With<FlightSettings>>,
+    ground: Ground,
+    mut cameras: Query<
+        (&mut Transform, Option<&mut FlightState>),
+        (With<FlightSettings>, Without<Terrain>),
+    >,
 ) {
-    let Some(assets) = assets else {
-        return;
-    };
     let clearance = clearance.map_or(TerrainClearance::default().0, |c| c.0);
     for (mut transform, state) in &mut cameras {
         let p = transform.translation;
-        let ground = terrains
-            .iter()
-            .filter_map(|(t, at)| t.height_at(&assets, at.translation, p.x, p.z))
-            .reduce(f32::max);
-        let Some(ground) = ground else {
+        let Some(ground) = ground.height_at(p.x, p.z) else {
             continue;
         };
         if p.y < ground + clearance {

@@ -10,6 +10,7 @@ use engine::{
     collision::{Collider, Collision, CollisionLayers},
     input::{ButtonInput, KeyCode, MouseButton},
     render::{Material, Mesh, Visibility},
+    terrain::{Ground, Terrain},
     transform::{GlobalTransform, Transform},
 };
 use engine::{
@@ -27,6 +28,16 @@ const CONVERGENCE: f32 = 120.0;
 /// Enemies' guns are turrets: they fire at the player when it is within about 100° of their
 /// heading, so a drone circling the player (heading across it) still shoots.
 const FIRE_CONE_COS: f32 = -0.2;
+/// Enemies keep at least this many of their radii between their centre and the terrain.
+const GROUND_CLEARANCE_RADII: f32 = 3.0;
+
+/// `position` lifted to `clearance` above the ground under it, where there is ground.
+fn above_ground(ground: &Ground, position: Vec3, clearance: f32) -> Vec3 {
+    match ground.height_at(position.x, position.z) {
+        Some(h) if position.y < h + clearance => Vec3::new(position.x, h + clearance, position.z),
+        _ => position,
+    }
+}
 
 /// An enemy flashing white after a hit.
 type HitFlashed = (Entity, &'static mut HitFlash, &'static mut Material);
@@ -91,6 +102,7 @@ pub fn spawn_enemies(
     time: Res<Time>,
     player: Query<&Transform, With<PlayerShip>>,
     enemies: Query<&Enemy>,
+    ground: Ground,
 ) {
     let Some(rules) = rules else {
         return;
@@ -119,8 +131,12 @@ pub fn spawn_enemies(
         let angle = state.random_range(0.0, std::f32::consts::TAU);
         let distance = state.random_range(rule.ring.0, rule.ring.1);
         let height = state.random_range(rule.height.0, rule.height.1);
-        let position =
-            player.translation + Vec3::new(angle.cos() * distance, height, angle.sin() * distance);
+        let radius = rules.desc.enemies.get(kind).map_or(1.0, |d| d.radius);
+        let position = above_ground(
+            &ground,
+            player.translation + Vec3::new(angle.cos() * distance, height, angle.sin() * distance),
+            GROUND_CLEARANCE_RADII * radius,
+        );
         let facing = (player.translation - position).normalize_or(Vec3::Z);
         spawn_enemy(
             &mut commands,
@@ -139,8 +155,8 @@ pub fn spawn_enemies(
 }
 
 /// Enemy behaviour: fly towards the player, then circle at the type's `orbit` distance, keep
-/// apart from each other, turn no faster than the type's turn rate, and fire at the player
-/// when it is ahead and in range.
+/// apart from each other, stay above the terrain where there is one, turn no faster than the
+/// type's turn rate, and fire at the player when it is ahead and in range.
 #[allow(clippy::too_many_arguments)] // A system's parameters are its data access.
 pub fn steer_enemies(
     mut commands: Commands,
@@ -149,8 +165,9 @@ pub fn steer_enemies(
     time: Res<Time>,
     meshes: Res<CombatMeshes>,
     player: Query<&Transform, (With<PlayerShip>, Without<Enemy>)>,
-    mut enemies: Query<(Entity, &mut Enemy, &mut Transform)>,
+    mut enemies: Query<(Entity, &mut Enemy, &mut Transform), Without<Terrain>>,
     mut positions: Local<Vec<(Entity, Vec3, f32)>>,
+    ground: Ground,
 ) {
     let Some(rules) = rules else {
         return;
@@ -192,6 +209,13 @@ pub fn steer_enemies(
             }
         }
         desired = (desired + away * 2.0).normalize_or(desired);
+        // Near the ground, climb: never steer down into it.
+        let clearance = GROUND_CLEARANCE_RADII * desc.radius;
+        if let Some(h) = ground.height_at(position.x, position.z)
+            && position.y < h + 2.0 * clearance
+        {
+            desired = Vec3::new(desired.x, desired.y.max(0.3), desired.z).normalize_or(Vec3::Y);
+        }
         let max_turn = desc.turn_rate.to_radians() * dt;
         let angle = enemy.heading.angle_between(desired);
         let heading = if angle <= max_turn || !angle.is_finite() {
@@ -201,7 +225,11 @@ pub fn steer_enemies(
             (Quat::from_axis_angle(axis, max_turn) * enemy.heading).normalize_or(desired)
         };
         enemy.heading = heading;
-        transform.translation += heading * desc.speed * dt;
+        transform.translation = above_ground(
+            &ground,
+            transform.translation + heading * desc.speed * dt,
+            clearance,
+        );
         transform.look_to(heading, Vec3::Y);
 
         enemy.cooldown = (enemy.cooldown - dt).max(0.0);

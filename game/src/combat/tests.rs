@@ -318,3 +318,45 @@ fn an_explosion_with_a_flame_sheet_bursts_particles_where_the_enemy_was() {
         }
     }
 }
+
+#[test]
+fn enemies_spawn_and_fly_above_the_terrain_under_them() {
+    use engine::assets::Assets;
+    use engine::terrain::{Terrain, TerrainData};
+    let path = scene(
+        "ground",
+        &format!(
+            r#"{WEAPONS} enemies: [(name: "drone", mesh: "DRONE", hit_points: 10, speed: 30, turn_rate: 360, orbit: 20, radius: 2, score: 5)],
+            spawns: [(enemy: "drone", count: 4, interval: 0.1, delay: 0, ring: (40, 60), height: (-10, 0), max_alive: 4)]"#
+        ),
+    );
+    let mut app = app(&path);
+    // A ridge rising along +X from 5 to 45 units: every spawn point (y -10..0) is under it.
+    let data = TerrainData::from_fn(65, 400.0, 40.0, |x, _| (x + 200.0) / 400.0);
+    let Ok(data) = data else {
+        panic!("field: {data:?}");
+    };
+    let handle = app
+        .world_mut()
+        .resource_mut::<Assets<TerrainData>>()
+        .add(data);
+    app.world_mut().spawn((
+        Terrain::new(handle),
+        Transform::from_translation(Vec3::new(0.0, 5.0, 0.0)),
+    ));
+    let ground = |x: f32| 5.0 + (x + 200.0) / 400.0 * 40.0;
+    let mut seen = 0;
+    for _ in 0..240 {
+        run(&mut app, 1);
+        for (_, at) in enemies(&mut app) {
+            seen += 1;
+            assert!(
+                at.y >= ground(at.x) + 3.0 * 2.0 - 1e-3,
+                "an enemy at {at} is under the clearance above the ground ({})",
+                ground(at.x)
+            );
+        }
+    }
+    assert_eq!(enemies(&mut app).len(), 4, "all four came");
+    assert!(seen > 600, "enemies were checked in most frames: {seen}");
+}
