@@ -48,6 +48,13 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
                 .context("rendering failed")?;
         }
         times.push(start.elapsed());
+        let drawn = app
+            .world()
+            .get_resource::<FrameStats>()
+            .copied()
+            .unwrap_or_default();
+        let clearance = crate::stats::ground_clearance(app.world_mut());
+        times.observe(&drawn, clearance);
         handle_requests(cli, &mut app, &mut renderer)?;
     }
     if let (Some(path), Some(image)) = (&cli.screenshot, last_image) {

@@ -362,6 +362,8 @@ impl WindowHooks for Game {
         if let Some(stats) = app.world().get_resource::<FrameStats>() {
             self.stats = *stats;
         }
+        let clearance = crate::stats::ground_clearance(app.world_mut());
+        self.times.observe(&self.stats, clearance);
         self.combat = crate::combat::round_state(app.world());
         requests::sync_shader_status(app.world_mut(), cx.renderer.shader_errors());
         let done = self.frames.is_some_and(|n| self.frame >= n);

@@ -494,3 +494,44 @@ fn combat_a_scripted_volley_destroys_the_drone_ahead_the_same_way_every_run() {
         .count();
     assert!(hot > 10, "a fireball at the centre: {hot} hot pixels");
 }
+
+#[test]
+fn a_scripted_flight_across_the_terrain_low_and_high_stays_inside_the_triangle_budget() {
+    let scene = fixture("terrain_flight.ron");
+    let script = fixture("terrain_flight.txt");
+    let run = game(&[
+        "--headless",
+        "--size",
+        "160x96",
+        "--frames",
+        "260",
+        "--stats",
+        "--scene",
+        scene.to_str().unwrap(),
+        "--input",
+        script.to_str().unwrap(),
+    ]);
+    let stderr = String::from_utf8_lossy(&run.stderr);
+    if !run.status.success() && stderr.contains("no GPU adapter") {
+        if std::env::var("ENGINE_REQUIRE_GPU").is_ok_and(|v| v == "1") {
+            panic!("ENGINE_REQUIRE_GPU=1 but no adapter: {stderr}");
+        }
+        eprintln!("skipped terrain flight: no GPU adapter");
+        return;
+    }
+    assert!(run.status.success(), "{stderr}");
+    let stdout = String::from_utf8_lossy(&run.stdout);
+    let v: serde_json::Value = serde_json::from_str(stdout.trim()).unwrap();
+    let low = v["min_ground_clearance"].as_f64().unwrap();
+    let high = v["max_ground_clearance"].as_f64().unwrap();
+    assert!(
+        (2.0 - 1e-3..5.0).contains(&low),
+        "the dive skims the ground and never goes under its 2-unit clearance: {v}"
+    );
+    assert!(high > 500.0, "the flight also crosses high: {v}");
+    let most = v["max_terrain_triangles"].as_u64().unwrap();
+    assert!(
+        (10_000..=300_000).contains(&most),
+        "every frame draws the terrain within the budget (the full field is 2 million): {v}"
+    );
+}
