@@ -134,8 +134,10 @@ fn fs_main(in: VertexOut) -> @location(0) vec4<f32> {
     let specular = vec3<f32>(c_s * falloff) * col_light;
     let ambient = c_a * mat_diffuse * frame.ambient_color.rgb;
     var color: vec3<f32>;
+    // The terrain's only normal is its normal map's (terrain space = world space), so the
+    // normals and normal-mapped views both show it.
     switch frame.debug_view {
-        case 1u: { color = n * 0.5 + 0.5; }
+        case 1u, 9u: { color = n * 0.5 + 0.5; }
         case 2u: { color = vec3<f32>(in.texcoord, 0.0); }
         case 3u: { color = fract(in.world_position); }
         case 4u: {

@@ -457,7 +457,9 @@ fn terrain_memory_stays_flat_while_the_camera_moves() -> Result<()> {
         growth < 8 << 20,
         "resident memory grew by {growth} bytes over 300 frames"
     );
-    // Replacing the terrain frees the old GPU copy: the bytes stay the same, not double.
+    // Replacing the terrain frees the old GPU copy. Each copy is about 1.8 MB (513² R32Float
+    // heights, two 256² maps with mips), held in process memory on a software adapter: 24
+    // replacements that leaked would grow it by over 40 MB.
     let handle = app
         .world_mut()
         .query::<&Terrain>()
@@ -465,13 +467,21 @@ fn terrain_memory_stays_flat_while_the_camera_moves() -> Result<()> {
         .next()
         .map(|t| t.data)
         .context("terrain")?;
-    app.world_mut()
-        .resource_mut::<Assets<TerrainData>>()
-        .replace(handle, coloured_hills(513, 2048.0));
-    frame(&mut app, &mut renderer, 0)?;
+    let before = resident_bytes().unwrap_or(0);
+    for i in 0..24 {
+        app.world_mut()
+            .resource_mut::<Assets<TerrainData>>()
+            .replace(handle, coloured_hills(513, 2048.0));
+        frame(&mut app, &mut renderer, i)?;
+        ensure!(
+            renderer.terrain_resources().0 == resources.0,
+            "replacement {i}: the terrain's GPU bytes changed"
+        );
+    }
+    let growth = resident_bytes().unwrap_or(0).saturating_sub(before);
     ensure!(
-        renderer.terrain_resources().0 == resources.0,
-        "the old copy was not dropped"
+        growth < 16 << 20,
+        "resident memory grew by {growth} bytes over 24 replacements: old copies kept"
     );
     Ok(())
 }

@@ -22,7 +22,10 @@ use glam::{Mat4, Vec3, Vec4};
 /// roughness 0.45, 4 smoothing passes, heights squared; 4096 units wide, 600 high).
 fn field(side: u32) -> TerrainData {
     if side == 1025 {
-        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/../../assets/terrain/terrain.ron");
+        let path = concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../assets/terrain/terrain.ron"
+        );
         return TerrainData::load(std::path::Path::new(path)).expect("assets/terrain");
     }
     let exponent = (side - 1).trailing_zeros();

@@ -40,7 +40,7 @@ pub struct TerrainDesc {
     /// Quads per patch side, a power of two 4..=256 (default 16).
     #[serde(default)]
     pub lod_grid: Option<u32>,
-    /// Finest level's range in leaf widths (default 2; raised for steep fields).
+    /// Finest level's range in leaf widths (default 5; raised for steep fields).
     #[serde(default)]
     pub lod_range_factor: Option<f32>,
 }
@@ -95,7 +95,7 @@ pub(crate) fn load(
 ) -> Result<LoadedTerrain, SceneError> {
     let error = |source: TerrainError| SceneError::Terrain {
         path: scene.to_path_buf(),
-        line: line_of(text, "terrain"),
+        line: line_of(text, "terrain:"),
         source: Box::new(source),
     };
     let data = TerrainData::load(&dir.join(&desc.file)).map_err(error)?;

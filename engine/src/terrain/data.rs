@@ -40,7 +40,7 @@ pub struct TerrainDescriptor {
 /// terrain pass (which uploads heights and maps) and by [`TerrainData::height_at`].
 #[derive(Debug, Clone)]
 pub struct TerrainData {
-    /// Samples per side, 2^n + 1 (n >= 1).
+    /// Samples per side, 2^n + 1 (n >= 2).
     pub side: u32,
     /// `side * side` heights in 0..1, row j (along +Z) after row j-1.
     pub heights: Vec<f32>,
@@ -57,9 +57,9 @@ pub struct TerrainData {
     pub sources: Vec<PathBuf>,
 }
 
-/// Whether `side` is 2^n + 1 with n >= 1.
+/// Whether `side` is 2^n + 1 with n >= 2 (at least 4 quads a side, the smallest patch).
 pub fn is_valid_side(side: u32) -> bool {
-    side >= 3 && (side - 1).is_power_of_two()
+    side >= 5 && (side - 1).is_power_of_two()
 }
 
 impl TerrainData {

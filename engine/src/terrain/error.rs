@@ -67,9 +67,9 @@ pub enum TerrainError {
         /// Its height.
         height: u32,
     },
-    /// The side is not 2^n + 1 (n >= 1) or exceeds [`MAX_SIDE`](super::data::MAX_SIDE).
+    /// The side is not 2^n + 1 (n >= 2) or exceeds [`MAX_SIDE`](super::data::MAX_SIDE).
     #[error(
-        "{}: the height field must be (2^n + 1)² samples with 3 <= side <= {}, found side {side}",
+        "{}: the height field must be (2^n + 1)² samples with 5 <= side <= {}, found side {side}",
         path.display(),
         super::data::MAX_SIDE
     )]

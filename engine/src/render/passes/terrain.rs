@@ -305,7 +305,15 @@ impl TerrainPass {
         };
         let key = (entity, terrain.data, generation);
         let mut uploaded = false;
-        if self.resident.as_ref().is_none_or(|r| r.key != key) {
+        // Keyed by the data, not the entity: a respawned entity with the same terrain keeps
+        // the GPU copy (its CPU maps were released after the first upload). A terrain that
+        // failed to upload is not retried until its data changes.
+        if self
+            .resident
+            .as_ref()
+            .is_none_or(|r| (r.key.1, r.key.2) != (key.1, key.2))
+            && self.warned != Some((key.1, key.2))
+        {
             self.resident = None;
             self.resident = self.upload(ctx, world, &terrain, key);
             uploaded = self.resident.is_some();
@@ -369,7 +377,15 @@ impl TerrainPass {
             nodes: self.patches.len() as u32,
             triangles: lod::triangles(tree, &self.patches),
         };
-        let material = terrain.material;
+        // Scene values can be NaN or infinite (RON accepts them): drawn as 0, like meshes'.
+        let finite = |v: f32| if v.is_finite() { v } else { 0.0 };
+        let m = terrain.material;
+        let material = crate::terrain::TerrainMaterial {
+            c_d: finite(m.c_d),
+            c_s: finite(m.c_s),
+            c_a: finite(m.c_a),
+            shininess: finite(m.shininess),
+        };
         let uniform = TerrainUniform {
             translation: translation.extend(tree.spacing).to_array(),
             field: [tree.size, tree.height_scale, (tree.side - 1) as f32, 0.0],
@@ -412,20 +428,23 @@ impl TerrainPass {
         let data = assets.get_mut(terrain.data)?;
         let device = &ctx.device;
         let max = device.limits().max_texture_dimension_2d;
+        if data.side > max {
+            self.warned = Some((key.1, key.2));
+            log::error!(
+                "terrain {}: side {} exceeds the device's texture limit {max}",
+                key.1.index(),
+                data.side
+            );
+            return None;
+        }
         let tree = match LodTree::new(data, terrain.lod) {
             Ok(t) => t,
             Err(e) => {
-                if self.warned != Some((key.1, key.2)) {
-                    self.warned = Some((key.1, key.2));
-                    log::error!("terrain {}: {e}", key.1.index());
-                }
+                self.warned = Some((key.1, key.2));
+                log::error!("terrain {}: {e}", key.1.index());
                 return None;
             }
         };
-        if data.side > max {
-            log::error!("terrain side {} exceeds the device limit {max}", data.side);
-            return None;
-        }
         let label = format!("terrain {} heights", key.1.index());
         let extent = wgpu::Extent3d {
             width: data.side,
