@@ -38,6 +38,9 @@ pub struct Ground<'w, 's> {
     terrains: Query<'w, 's, (&'static Terrain, &'static Transform)>,
 }
 
+/// A flying camera's transform and, when it has one, its flight state.
+type FlyingCamera = (&'static mut Transform, Option<&'static mut FlightState>);
+
 impl std::fmt::Debug for Ground<'_, '_> {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.debug_struct("Ground")
@@ -69,10 +72,7 @@ impl Ground<'_, '_> {
 pub fn keep_cameras_above_terrain(
     clearance: Option<Res<TerrainClearance>>,
     ground: Ground,
-    mut cameras: Query<
-        (&mut Transform, Option<&mut FlightState>),
-        (With<FlightSettings>, Without<Terrain>),
-    >,
+    mut cameras: Query<FlyingCamera, (With<FlightSettings>, Without<Terrain>)>,
 ) {
     let clearance = clearance.map_or(TerrainClearance::default().0, |c| c.0);
     for (mut transform, state) in &mut cameras {
