@@ -8,10 +8,11 @@
 //! `cargo bench -p engine-bench --bench collision`
 
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use criterion::Criterion;
 use engine::collision::{Body, CollisionLayers, PairFinder, find_pairs_brute_force};
+use engine_bench::median;
 use glam::Vec3;
 
 const PLAYER: CollisionLayers = CollisionLayers::new(1 << 0, (1 << 1) | (1 << 3));
@@ -82,18 +83,6 @@ fn scene() -> Vec<Body> {
         ));
     }
     bodies
-}
-
-fn median(mut f: impl FnMut(), runs: usize) -> Duration {
-    let mut times: Vec<Duration> = (0..runs)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed()
-        })
-        .collect();
-    times.sort_unstable();
-    times[runs / 2]
 }
 
 fn main() {

@@ -17,6 +17,7 @@ use std::time::{Duration, Instant};
 use criterion::{BatchSize, Criterion};
 use engine::particles::{ParticleEmitter, ParticleState, SheetFrames};
 use engine::sprite::{SpriteBatches, SpriteBlend, SpriteInstance, UvRect};
+use engine_bench::median;
 use glam::{Affine3A, Mat4, Vec3, Vec4};
 
 const PARTICLES: usize = 100_000;
@@ -85,18 +86,6 @@ fn floor_step(flat: &mut Vec<Flat>, e: &ParticleEmitter, out: &mut Vec<SpriteIns
         });
         true
     });
-}
-
-fn median(mut f: impl FnMut(), runs: usize) -> Duration {
-    let mut times: Vec<Duration> = (0..runs)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed()
-        })
-        .collect();
-    times.sort_unstable();
-    times[runs / 2]
 }
 
 fn main() {

@@ -9,12 +9,13 @@
 //! `cargo bench -p engine-bench --bench terrain`
 
 use std::hint::black_box;
-use std::time::{Duration, Instant};
+use std::time::Duration;
 
 use criterion::Criterion;
 use engine::terrain::TerrainData;
 use engine::terrain::generate::{HeightfieldSettings, diamond_square};
 use engine::terrain::lod::{self, LodSettings, LodTree, Patch};
+use engine_bench::median;
 use glam::{Mat4, Vec3, Vec4};
 
 /// The committed 1025² terrain (`assets/terrain/terrain.ron`, loaded as a scene loads it), or
@@ -56,18 +57,6 @@ fn path(data: &TerrainData) -> Vec<(Vec3, [Vec4; 6])> {
             (eye, lod::frustum_planes(proj * view))
         })
         .collect()
-}
-
-fn median(mut f: impl FnMut(), runs: usize) -> Duration {
-    let mut times: Vec<Duration> = (0..runs)
-        .map(|_| {
-            let start = Instant::now();
-            f();
-            start.elapsed()
-        })
-        .collect();
-    times.sort_unstable();
-    times[runs / 2]
 }
 
 fn main() {
