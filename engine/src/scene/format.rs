@@ -158,6 +158,11 @@ pub struct EntityDesc {
     /// World or cockpit pass.
     #[serde(default)]
     pub layer: Layer,
+    /// Stands the entity on the scene's terrain: its height becomes the ground's under its
+    /// `translation` x and z plus this offset (the `translation`'s y is not used). Only for
+    /// entities without a parent, in a scene with a `terrain`, inside the field.
+    #[serde(default)]
+    pub on_ground: Option<f32>,
 }
 
 /// The seed's Phong material. Textures and colours not given come from the mesh's MTL file

@@ -109,6 +109,34 @@ pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, Sc
     for entity in &file.entities {
         plans.push(loader.plan_entity(entity, &by_name)?);
     }
+    for (entity, plan) in file.entities.iter().zip(plans.iter_mut()) {
+        let Some(offset) = entity.on_ground else {
+            continue;
+        };
+        let at = plan.transform.translation;
+        let ground = match (&terrain, &plan.parent) {
+            (_, ParentRef::Camera | ParentRef::Entity(_)) => Err("it has a parent"),
+            (None, _) => Err("the scene has no terrain"),
+            (Some(t), ParentRef::Root) => t
+                .height_at(at.x, at.z)
+                .ok_or("its x and z are outside the terrain"),
+        };
+        match ground {
+            Ok(h) if offset.is_finite() => plan.transform.translation.y = h + offset,
+            Ok(_) => {
+                return Err(loader.invalid(
+                    &entity.name,
+                    format!("`{}`: on_ground must be a finite offset", entity.name),
+                ));
+            }
+            Err(why) => {
+                return Err(loader.invalid(
+                    &entity.name,
+                    format!("`{}` cannot stand on the ground: {why}", entity.name),
+                ));
+            }
+        }
+    }
     check_cycles(&loader, &plans)?;
     for scatter in &file.scatter {
         loader.plan_scatter(scatter, &mut plans)?;

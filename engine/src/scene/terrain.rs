@@ -77,6 +77,14 @@ pub(crate) struct LoadedTerrain {
     desc: TerrainDesc,
 }
 
+impl LoadedTerrain {
+    /// World height of the surface at world (x, z) once placed; `None` outside the field.
+    pub(crate) fn height_at(&self, x: f32, z: f32) -> Option<f32> {
+        let (px, py, pz) = self.desc.position;
+        Some(self.data.height_at(x - px, z - pz)? + py)
+    }
+}
+
 /// The terrain entity and data the loaded scene made, so the next scene load replaces (and
 /// frees) them and leaves a terrain spawned by game code alone. Written by [`apply`].
 #[derive(Resource, Debug, Clone, Copy)]
@@ -238,6 +246,72 @@ mod tests {
         load_scene(&mut world, &scene).unwrap();
         assert_eq!(world.query::<&Terrain>().iter(&world).count(), 0);
         assert!(world.resource::<Assets<TerrainData>>().is_empty());
+    }
+
+    #[test]
+    fn on_ground_stands_an_entity_on_the_terrain_and_is_refused_where_it_cannot() {
+        let root = tempfile::tempdir().unwrap();
+        write_terrain(&root.path().join("terrain"), 17, 65535);
+        std::fs::write(
+            root.path().join("tri.obj"),
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n",
+        )
+        .unwrap();
+        let scene = root.path().join("s.ron");
+        let write = |entities: &str, terrain: bool| {
+            let terrain = if terrain {
+                "terrain: Some((file: \"terrain/terrain.ron\", position: (10, -30, 0))),"
+            } else {
+                ""
+            };
+            std::fs::write(
+                &scene,
+                format!("(\n  {terrain}\n  entities: [\n{entities}\n  ],\n)\n"),
+            )
+            .unwrap();
+        };
+        let rock = |extra: &str| {
+            format!(
+                "    (name: \"rock\", mesh: \"tri.obj\", transform: (translation: (20, 500, 5)), \
+                 {extra}),"
+            )
+        };
+        write(&rock("on_ground: Some(1.5)"), true);
+        let mut world = World::new();
+        load_scene(&mut world, &scene).unwrap();
+        let y = world
+            .query::<(&crate::scene::SceneEntity, &Transform)>()
+            .iter(&world)
+            .find(|(e, _)| e.name == "rock")
+            .map(|(_, t)| t.translation);
+        // The field's full height 20 placed at y = -30, plus 1.5.
+        assert_eq!(y, Some(glam::Vec3::new(20.0, -8.5, 5.0)));
+        for (entities, terrain, why) in [
+            (
+                rock("on_ground: Some(0)"),
+                false,
+                "the scene has no terrain",
+            ),
+            (
+                rock("on_ground: Some(0), parent: Some(\"camera\")"),
+                true,
+                "it has a parent",
+            ),
+            (
+                "    (name: \"rock\", mesh: \"tri.obj\", transform: (translation: (90, 0, 0)), \
+                 on_ground: Some(0)),"
+                    .to_owned(),
+                true,
+                "outside the terrain",
+            ),
+        ] {
+            write(&entities, terrain);
+            let err = load_scene(&mut world, &scene).unwrap_err().to_string();
+            assert!(
+                err.contains("s.ron:4") && err.contains("rock") && err.contains(why),
+                "{err}"
+            );
+        }
     }
 
     #[test]
