@@ -487,20 +487,73 @@ pub(crate) fn create_module(
     Ok(module)
 }
 
-/// Creates a render pipeline inside a validation error scope, so a pipeline the device refuses
-/// (a shader that does not fit its layout or targets) is an error naming the pipeline's label,
-/// never a device error at the next submit.
+/// Where the engine's render pipelines differ. Every one draws triangle lists with `vs_main`
+/// and `fs_main` of one module into one colour target, without stencil or depth bias.
+pub(crate) struct PipelineSpec<'a> {
+    /// The pipeline's label, also the start of its error.
+    pub label: &'a str,
+    pub layout: &'a wgpu::PipelineLayout,
+    pub module: &'a wgpu::ShaderModule,
+    pub buffers: &'a [Option<wgpu::VertexBufferLayout<'a>>],
+    pub front_face: wgpu::FrontFace,
+    pub cull_mode: Option<wgpu::Face>,
+    /// Depth write and compare against [`DEPTH_FORMAT`]; `None`: no depth attachment.
+    pub depth: Option<(bool, wgpu::CompareFunction)>,
+    pub samples: u32,
+    pub format: wgpu::TextureFormat,
+    pub blend: Option<wgpu::BlendState>,
+}
+
+/// Creates the pipeline `spec` describes inside a validation error scope, so a pipeline the
+/// device refuses (a shader that does not fit its layout or targets) is an error naming the
+/// pipeline's label, never a device error at the next submit. Used by every pass.
 pub(crate) fn create_render_pipeline_checked(
     device: &wgpu::Device,
-    descriptor: &wgpu::RenderPipelineDescriptor<'_>,
+    spec: &PipelineSpec<'_>,
 ) -> Result<wgpu::RenderPipeline, String> {
+    let descriptor = wgpu::RenderPipelineDescriptor {
+        label: Some(spec.label),
+        layout: Some(spec.layout),
+        vertex: wgpu::VertexState {
+            module: spec.module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: spec.buffers,
+        },
+        primitive: wgpu::PrimitiveState {
+            topology: wgpu::PrimitiveTopology::TriangleList,
+            front_face: spec.front_face,
+            cull_mode: spec.cull_mode,
+            ..Default::default()
+        },
+        depth_stencil: spec.depth.map(|(write, compare)| wgpu::DepthStencilState {
+            format: DEPTH_FORMAT,
+            depth_write_enabled: Some(write),
+            depth_compare: Some(compare),
+            stencil: Default::default(),
+            bias: Default::default(),
+        }),
+        multisample: wgpu::MultisampleState {
+            count: spec.samples,
+            ..Default::default()
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: spec.module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format: spec.format,
+                blend: spec.blend,
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        multiview_mask: None,
+        cache: None,
+    };
     let scope = device.push_error_scope(wgpu::ErrorFilter::Validation);
-    let pipeline = device.create_render_pipeline(descriptor);
+    let pipeline = device.create_render_pipeline(&descriptor);
     match pollster::block_on(scope.pop()) {
-        Some(e) => Err(format!(
-            "{}: {e}",
-            descriptor.label.unwrap_or("render pipeline")
-        )),
+        Some(e) => Err(format!("{}: {e}", spec.label)),
         None => Ok(pipeline),
     }
 }
@@ -522,44 +575,17 @@ fn build_pipeline(
     };
     create_render_pipeline_checked(
         device,
-        &wgpu::RenderPipelineDescriptor {
-            label: Some(&label),
-            layout: Some(layout),
-            vertex: wgpu::VertexState {
-                module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(vertex_layout()), Some(instance_layout)],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                front_face: key.front_face,
-                cull_mode: Some(wgpu::Face::Back),
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: key.samples,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format: key.format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
+        &PipelineSpec {
+            label: &label,
+            layout,
+            module,
+            buffers: &[Some(vertex_layout()), Some(instance_layout)],
+            front_face: key.front_face,
+            cull_mode: Some(wgpu::Face::Back),
+            depth: Some((true, wgpu::CompareFunction::Less)),
+            samples: key.samples,
+            format: key.format,
+            blend: None,
         },
     )
 }

@@ -8,7 +8,9 @@
 use crate::hud::{Hud, HudVertex};
 use crate::render::context::GpuContext;
 use crate::render::grow_buffer::GrowBuffer;
-use crate::render::pipeline::{HUD_SHADER, create_module, create_render_pipeline_checked};
+use crate::render::pipeline::{
+    HUD_SHADER, PipelineSpec, create_module, create_render_pipeline_checked,
+};
 use std::collections::HashMap;
 
 /// Bind group 0 of the HUD shader. Same field order as `HudFrame` in `shaders/hud.wgsl`.
@@ -218,39 +220,22 @@ fn build_pipeline(
     let label = format!("hud pipeline ({format:?})");
     create_render_pipeline_checked(
         device,
-        &wgpu::RenderPipelineDescriptor {
-            label: Some(&label),
-            layout: Some(layout),
-            vertex: wgpu::VertexState {
-                module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: size_of::<HudVertex>() as wgpu::BufferAddress,
-                    step_mode: wgpu::VertexStepMode::Vertex,
-                    attributes: &HUD_VERTEX_ATTRIBUTES,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                // Rings, lines and text come in either winding.
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: Some(HUD_BLEND),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
+        &PipelineSpec {
+            label: &label,
+            layout,
+            module,
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<HudVertex>() as wgpu::BufferAddress,
+                step_mode: wgpu::VertexStepMode::Vertex,
+                attributes: &HUD_VERTEX_ATTRIBUTES,
+            })],
+            front_face: wgpu::FrontFace::Ccw,
+            // Rings, lines and text come in either winding.
+            cull_mode: None,
+            depth: None,
+            samples: 1,
+            format,
+            blend: Some(HUD_BLEND),
         },
     )
 }

@@ -12,12 +12,12 @@
 //! is uploaded and the previous copy dropped; a removed [`Skybox`] drops it too. The CPU texels
 //! are released after the upload (the GPU copy is the only one the renderer needs).
 use super::super::context::GpuContext;
-use super::super::pipeline::{DEPTH_FORMAT, create_module};
+use super::super::pipeline::create_module;
 use super::super::resources::ShaderError;
 use super::super::skybox::Skybox;
 use crate::assets::{Assets, CubemapData, Handle};
 use crate::camera::CameraView;
-use crate::render::pipeline::create_render_pipeline_checked;
+use crate::render::pipeline::{PipelineSpec, create_render_pipeline_checked};
 use bevy_ecs::world::World;
 use glam::{Mat3, Mat4};
 use std::collections::{HashMap, HashSet};
@@ -413,43 +413,17 @@ fn build_pipeline(
     let label = format!("skybox pipeline ({format:?}, {samples}x)");
     create_render_pipeline_checked(
         device,
-        &wgpu::RenderPipelineDescriptor {
-            label: Some(&label),
-            layout: Some(layout),
-            vertex: wgpu::VertexState {
-                module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::LessEqual),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: samples,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
+        &PipelineSpec {
+            label: &label,
+            layout,
+            module,
+            buffers: &[],
+            front_face: wgpu::FrontFace::Ccw,
+            cull_mode: None,
+            depth: Some((false, wgpu::CompareFunction::LessEqual)),
+            samples,
+            format,
+            blend: None,
         },
     )
 }

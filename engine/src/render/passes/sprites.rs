@@ -12,7 +12,7 @@
 use super::ColorTarget;
 use crate::camera::CameraView;
 use crate::render::grow_buffer::GrowBuffer;
-use crate::render::pipeline::{DEPTH_FORMAT, create_module, create_render_pipeline_checked};
+use crate::render::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
 use crate::render::resources::ShaderError;
 use crate::sprite::{SpriteBatches, SpriteBlend, SpriteDraw, SpriteInstance};
 use std::collections::HashMap;
@@ -375,48 +375,22 @@ fn build_pipeline(
     };
     create_render_pipeline_checked(
         device,
-        &wgpu::RenderPipelineDescriptor {
-            label: Some(&label),
-            layout: Some(layout),
-            vertex: wgpu::VertexState {
-                module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[Some(wgpu::VertexBufferLayout {
-                    array_stride: size_of::<SpriteInstance>() as wgpu::BufferAddress,
-                    step_mode: wgpu::VertexStepMode::Instance,
-                    attributes: &SPRITE_ATTRIBUTES,
-                })],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                // Quads face the camera either way round after rotation: draw both faces.
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(false),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: samples,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: Some(blend_state),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
+        &PipelineSpec {
+            label: &label,
+            layout,
+            module,
+            buffers: &[Some(wgpu::VertexBufferLayout {
+                array_stride: size_of::<SpriteInstance>() as wgpu::BufferAddress,
+                step_mode: wgpu::VertexStepMode::Instance,
+                attributes: &SPRITE_ATTRIBUTES,
+            })],
+            front_face: wgpu::FrontFace::Ccw,
+            // Quads face the camera either way round after rotation: draw both faces.
+            cull_mode: None,
+            depth: Some((false, wgpu::CompareFunction::Less)),
+            samples,
+            format,
+            blend: Some(blend_state),
         },
     )
 }

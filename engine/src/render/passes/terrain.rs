@@ -17,7 +17,7 @@
 //! through a grow-only buffer, so a steady frame allocates nothing.
 use super::super::context::GpuContext;
 use super::super::grow_buffer::GrowBuffer;
-use super::super::pipeline::{DEPTH_FORMAT, create_module, create_render_pipeline_checked};
+use super::super::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
 use super::super::resources::ShaderError;
 use super::super::texture::GpuTexture;
 use crate::assets::{Assets, Handle};
@@ -625,56 +625,30 @@ fn build_pipeline(
     let label = format!("terrain pipeline ({format:?}, {samples}x)");
     create_render_pipeline_checked(
         device,
-        &wgpu::RenderPipelineDescriptor {
-            label: Some(&label),
-            layout: Some(layout),
-            vertex: wgpu::VertexState {
-                module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: 8,
-                        step_mode: wgpu::VertexStepMode::Vertex,
-                        attributes: &wgpu::vertex_attr_array![0 => Float32x2],
-                    }),
-                    Some(wgpu::VertexBufferLayout {
-                        array_stride: size_of::<PatchInstance>() as u64,
-                        step_mode: wgpu::VertexStepMode::Instance,
-                        attributes: &PatchInstance::ATTRIBUTES,
-                    }),
-                ],
-            },
-            primitive: wgpu::PrimitiveState {
-                topology: wgpu::PrimitiveTopology::TriangleList,
-                // Morphed-away triangles are degenerate; the field is seen from both sides
-                // when the camera dips under a border.
-                cull_mode: None,
-                ..Default::default()
-            },
-            depth_stencil: Some(wgpu::DepthStencilState {
-                format: DEPTH_FORMAT,
-                depth_write_enabled: Some(true),
-                depth_compare: Some(wgpu::CompareFunction::Less),
-                stencil: Default::default(),
-                bias: Default::default(),
-            }),
-            multisample: wgpu::MultisampleState {
-                count: samples,
-                ..Default::default()
-            },
-            fragment: Some(wgpu::FragmentState {
-                module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: None,
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            multiview_mask: None,
-            cache: None,
+        &PipelineSpec {
+            label: &label,
+            layout,
+            module,
+            buffers: &[
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: 8,
+                    step_mode: wgpu::VertexStepMode::Vertex,
+                    attributes: &wgpu::vertex_attr_array![0 => Float32x2],
+                }),
+                Some(wgpu::VertexBufferLayout {
+                    array_stride: size_of::<PatchInstance>() as u64,
+                    step_mode: wgpu::VertexStepMode::Instance,
+                    attributes: &PatchInstance::ATTRIBUTES,
+                }),
+            ],
+            front_face: wgpu::FrontFace::Ccw,
+            // Morphed-away triangles are degenerate; the field is seen from both sides
+            // when the camera dips under a border.
+            cull_mode: None,
+            depth: Some((true, wgpu::CompareFunction::Less)),
+            samples,
+            format,
+            blend: None,
         },
     )
 }
