@@ -29,6 +29,7 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
     let target = OffscreenTarget::new(&renderer, width, height)
         .context("cannot create the offscreen target")?;
     let mut times = FrameTimes::default();
+    let mut probe = crate::stats::GroundProbe::default();
     let mut last_image = None;
     for frame in 0..frames {
         if let Some(script) = script.as_mut() {
@@ -53,7 +54,7 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
             .get_resource::<FrameStats>()
             .copied()
             .unwrap_or_default();
-        let clearance = crate::stats::ground_clearance(app.world_mut());
+        let clearance = probe.clearance(app.world_mut());
         times.observe(&drawn, clearance);
         handle_requests(cli, &mut app, &mut renderer)?;
     }

@@ -82,14 +82,26 @@ impl FrameTimes {
     }
 }
 
-/// Height of the player camera (the entity with `FlightSettings`) above the terrain under it;
-/// `None` without terrain there.
-pub fn ground_clearance(world: &mut World) -> Option<f32> {
-    let mut state: SystemState<(Ground, Query<&Transform, With<FlightSettings>>)> =
-        SystemState::new(world);
-    let (ground, cameras) = state.get(world).ok()?;
-    let p = cameras.iter().next()?.translation;
-    Some(p.y - ground.height_at(p.x, p.z)?)
+/// What [`GroundProbe`] reads: the terrains and the player camera.
+type ProbeParams = (
+    Ground<'static, 'static>,
+    Query<'static, 'static, &'static Transform, With<FlightSettings>>,
+);
+
+/// Measures the player camera's height above the terrain each frame; its system state is made
+/// on the first call and reused after.
+#[derive(Default)]
+pub struct GroundProbe(Option<SystemState<ProbeParams>>);
+
+impl GroundProbe {
+    /// Height of the player camera (the entity with `FlightSettings`) above the terrain under
+    /// it; `None` without terrain there.
+    pub fn clearance(&mut self, world: &mut World) -> Option<f32> {
+        let state = self.0.get_or_insert_with(|| SystemState::new(world));
+        let (ground, cameras) = state.get(world).ok()?;
+        let p = cameras.iter().next()?.translation;
+        Some(p.y - ground.height_at(p.x, p.z)?)
+    }
 }
 
 fn round3(v: f64) -> f64 {

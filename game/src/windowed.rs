@@ -26,6 +26,7 @@ pub fn run(cli: &Cli, app: App, script: Option<InputScript>) -> Result<Option<St
         panel: Panel::default(),
         last_frame: None,
         times: FrameTimes::default(),
+        probe: crate::stats::GroundProbe::default(),
         exit_error: None,
         stats: FrameStats::default(),
         combat: None,
@@ -80,6 +81,8 @@ struct Game {
     /// Start of the previous frame; frame time is the interval between frame starts.
     last_frame: Option<Instant>,
     times: FrameTimes,
+    /// Measures the camera's height above the terrain for `--stats`.
+    probe: crate::stats::GroundProbe,
     /// What went wrong at exit (the final screenshot), reported after the window closed.
     exit_error: Option<anyhow::Error>,
     /// The last frame's statistics, for `--stats`.
@@ -362,7 +365,7 @@ impl WindowHooks for Game {
         if let Some(stats) = app.world().get_resource::<FrameStats>() {
             self.stats = *stats;
         }
-        let clearance = crate::stats::ground_clearance(app.world_mut());
+        let clearance = self.probe.clearance(app.world_mut());
         self.times.observe(&self.stats, clearance);
         self.combat = crate::combat::round_state(app.world());
         requests::sync_shader_status(app.world_mut(), cx.renderer.shader_errors());
