@@ -442,6 +442,15 @@ fn terrain_memory_stays_flat_while_the_camera_moves() -> Result<()> {
         frame(&mut app, &mut renderer, i)?;
     }
     let resources = renderer.terrain_resources();
+    // 513² R32Float heights, and two 256² RGBA8 maps with their mip chains.
+    let chain: u64 = (0..9).map(|level| (256u64 >> level).pow(2) * 4).sum();
+    let expected = 513 * 513 * 4 + 2 * chain;
+    ensure!(
+        resources.0 == expected && renderer.gpu_assets().terrain_bytes == resources.0,
+        "the terrain's GPU bytes ({}) are counted in the GPU asset total ({:?}), about {expected}",
+        resources.0,
+        renderer.gpu_assets()
+    );
     let before = resident_bytes().unwrap_or(0);
     for i in 0..300 {
         frame(&mut app, &mut renderer, i)?;

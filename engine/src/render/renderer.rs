@@ -330,6 +330,7 @@ impl Renderer {
             texture_bytes: self.textures.values().map(|t| t.gpu.bytes).sum(),
             material_bytes: self.material_slots.buffer.size(),
             skybox_bytes: self.skybox.resident_bytes(),
+            terrain_bytes: self.terrain.resident_bytes(),
         }
     }
 
@@ -498,10 +499,7 @@ impl Renderer {
             .terrain
             .prepare(&self.ctx, world, camera.as_ref(), target.format, samples)
         {
-            log::info!(
-                "terrain: {:.1} MB on the GPU",
-                self.terrain.resident_bytes() as f64 / 1e6
-            );
+            self.log_gpu_assets();
         }
         let Some(batches) = world.get_resource::<RenderBatches>() else {
             return Err(RenderError::MissingRenderPlugin);
@@ -857,7 +855,7 @@ impl Renderer {
         let held = self.gpu_assets();
         log::info!(
             "GPU assets: {} meshes ({:.1} MB), {} textures ({:.1} MB), {} texture sets, {} \
-             material slots, skybox {:.1} MB; {:.1} MB in all",
+             material slots, skybox {:.1} MB, terrain {:.1} MB; {:.1} MB in all",
             held.meshes,
             held.mesh_bytes as f64 / 1e6,
             held.textures,
@@ -865,6 +863,7 @@ impl Renderer {
             held.texture_sets,
             held.material_slots,
             held.skybox_bytes as f64 / 1e6,
+            held.terrain_bytes as f64 / 1e6,
             held.total_bytes() as f64 / 1e6
         );
     }

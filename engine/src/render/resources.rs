@@ -201,12 +201,18 @@ pub struct GpuAssetStats {
     pub material_bytes: u64,
     /// Bytes of the skybox cubemap's texels (six faces, every mip level); 0 without a sky.
     pub skybox_bytes: u64,
+    /// Bytes of the drawn terrain's height, colour and normal textures; 0 without a terrain.
+    pub terrain_bytes: u64,
 }
 
 impl GpuAssetStats {
-    /// Mesh, texture, material and skybox bytes together.
+    /// Mesh, texture, material, skybox and terrain bytes together.
     pub fn total_bytes(&self) -> u64 {
-        self.mesh_bytes + self.texture_bytes + self.material_bytes + self.skybox_bytes
+        self.mesh_bytes
+            + self.texture_bytes
+            + self.material_bytes
+            + self.skybox_bytes
+            + self.terrain_bytes
     }
 }
 
