@@ -1,4 +1,4 @@
-//! Uploading a scene's worth of textures in one frame costs about their GPU bytes in resident
+//! Uploading a scene's worth of textures, then a terrain, in one frame each costs about their GPU bytes in resident
 //! memory, not twice that: the CPU copies are released, and the staging buffers of the uploads
 //! do not stay resident between the textures in the driver's memory blocks (on lavapipe, GPU
 //! memory is process memory, so both show in `VmRSS`; on a real GPU the growth is smaller
@@ -9,6 +9,7 @@
 use anyhow::{Context as _, Result};
 use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
 use engine::render::{GpuAssetStats, Material, Mesh};
+use engine::terrain::{Terrain, TerrainData};
 use engine::transform::Transform;
 use engine_tests::{camera_at, gpu, memory_test_setup, quad, resident_bytes};
 use glam::Vec3;
@@ -106,6 +107,60 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
         "resident memory grew by {:.1} MB for {:.1} MB of textures ({ratio:.2}x, at most 1.5x)",
         growth as f64 / 1e6,
         gpu_bytes as f64 / 1e6
+    );
+
+    // A terrain as the default scene has one: 1025² heights and two 1024² maps (15.4 MB on
+    // the GPU), uploaded in one frame, costs about its GPU bytes too. A small terrain is drawn
+    // first, so the terrain pipeline exists before the measurement starts.
+    let field = |side: u32| {
+        TerrainData::from_fn(side, 4096.0, 600.0, |x, z| {
+            (0.5 + 0.25 * (x * 0.01).sin() * (z * 0.013).cos()).clamp(0.0, 1.0)
+        })
+    };
+    app.world_mut().init_resource::<Assets<TerrainData>>();
+    let handle = app
+        .world_mut()
+        .resource_mut::<Assets<TerrainData>>()
+        .add(field(65).context("65² field")?);
+    app.world_mut().spawn((
+        Terrain::new(handle),
+        Transform::from_translation(Vec3::new(0.0, -100.0, 0.0)),
+    ));
+    for _ in 0..3 {
+        app.update();
+        target.render_and_wait(&mut renderer, app.world_mut())?;
+    }
+    // Measured from before the terrain is made: its CPU heights stay (the height query reads
+    // them), its maps' CPU texels are released after upload.
+    let start = resident_bytes().context("/proc/self/statm")?;
+    let mut terrain = field(1025).context("1025² field")?;
+    terrain.color = Some(noise_texture(100)?);
+    terrain.normal = Some(noise_texture(101)?);
+    app.world_mut()
+        .resource_mut::<Assets<TerrainData>>()
+        .replace(handle, terrain);
+    for _ in 0..3 {
+        app.update();
+        target.render_and_wait(&mut renderer, app.world_mut())?;
+    }
+    let end = resident_bytes().context("/proc/self/statm")?;
+    let terrain_bytes = renderer.gpu_assets().terrain_bytes;
+    let growth = end.saturating_sub(start);
+    let ratio = growth as f64 / terrain_bytes as f64;
+    println!(
+        "terrain: resident memory grew by {:.1} MB for {:.1} MB on the GPU ({ratio:.2}x)",
+        growth as f64 / 1e6,
+        terrain_bytes as f64 / 1e6
+    );
+    assert!(
+        terrain_bytes > 15_000_000,
+        "the terrain is on the GPU: {terrain_bytes} bytes"
+    );
+    assert!(
+        ratio <= 1.5,
+        "resident memory grew by {:.1} MB for a terrain of {:.1} MB ({ratio:.2}x, at most 1.5x)",
+        growth as f64 / 1e6,
+        terrain_bytes as f64 / 1e6
     );
     assert_eq!(ctx.uncaptured_error_count(), 0, "no validation errors");
     Ok(())

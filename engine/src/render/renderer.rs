@@ -493,12 +493,14 @@ impl Renderer {
             .skybox
             .prepare(&self.ctx, world, camera.as_ref(), target.format, samples)
         {
+            self.trim_heap = super::heap::TRIM_FRAMES;
             self.log_gpu_assets();
         }
         if self
             .terrain
             .prepare(&self.ctx, world, camera.as_ref(), target.format, samples)
         {
+            self.trim_heap = super::heap::TRIM_FRAMES;
             self.log_gpu_assets();
         }
         let Some(batches) = world.get_resource::<RenderBatches>() else {
@@ -1057,7 +1059,7 @@ const UPLOAD_FLUSH_BYTES: u64 = 4 << 20;
 /// textures in the driver's memory blocks; the blocks outlive the staging buffers, so on a
 /// device whose memory is process memory (lavapipe) their pages stay resident, about doubling
 /// what a scene's textures cost. With it, the next texture reuses the freed staging range.
-fn flush_uploads(ctx: &GpuContext) {
+pub(crate) fn flush_uploads(ctx: &GpuContext) {
     ctx.queue.submit(std::iter::empty());
     if let Err(e) = ctx.device.poll(wgpu::PollType::wait_indefinitely()) {
         log::warn!("waiting for uploads failed: {e}");

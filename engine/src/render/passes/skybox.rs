@@ -13,6 +13,7 @@
 //! are released after the upload (the GPU copy is the only one the renderer needs).
 use super::super::context::GpuContext;
 use super::super::pipeline::create_module;
+use super::super::renderer::flush_uploads;
 use super::super::resources::ShaderError;
 use super::super::skybox::Skybox;
 use crate::assets::{Assets, CubemapData, Handle};
@@ -346,6 +347,8 @@ impl SkyboxPass {
                 );
                 bytes += mip.data.len() as u64;
             }
+            // One face's staging memory is freed before the next face's is allocated.
+            flush_uploads(ctx);
         }
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             label: Some(&format!("{label} cube view")),

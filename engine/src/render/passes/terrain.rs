@@ -18,6 +18,7 @@
 use super::super::context::GpuContext;
 use super::super::grow_buffer::GrowBuffer;
 use super::super::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
+use super::super::renderer::flush_uploads;
 use super::super::resources::ShaderError;
 use super::super::texture::GpuTexture;
 use crate::assets::{Assets, Handle};
@@ -476,6 +477,8 @@ impl TerrainPass {
             },
             extent,
         );
+        // Each map's staging memory is freed before the next one's is allocated.
+        flush_uploads(ctx);
         let map = |map: &Option<crate::assets::TextureData>,
                    fallback: [u8; 4],
                    srgb: bool,
@@ -497,7 +500,9 @@ impl TerrainPass {
             }
         };
         let color = map(&data.color, [255; 4], true, "colour");
+        flush_uploads(ctx);
         let normal = map(&data.normal, [128, 255, 128, 255], false, "normal");
+        flush_uploads(ctx);
         // The maps live on the GPU only from now on; heights stay for the height query.
         for m in [&mut data.color, &mut data.normal].into_iter().flatten() {
             m.release_cpu_data();
