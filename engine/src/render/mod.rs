@@ -2,13 +2,15 @@
 //! per (mesh, material), with a directional light, a cockpit layer, debug views, shader hot
 //! reload and headless capture.
 //!
-//! Frame flow: `Render` schedule → [`extract_render_batches`] fills [`RenderBatches`]; then the
+//! Frame flow: `Render` schedule → [`select_mesh_lods`] picks each [`MeshLods`] entity's mesh for
+//! its distance, [`extract_render_batches`] fills [`RenderBatches`]; then the
 //! caller (window layer, capture, tests) calls [`Renderer::render`] with a target view and a
 //! command encoder — [`Renderer::prepare`] (uploads, grow-only instance buffer) and encode
 //! (world pass, cockpit pass) — and submits. Components, resources and batching build without the `render`
 //! feature; everything that touches wgpu needs it.
 mod batch;
 mod components;
+mod lod;
 mod resources;
 mod skybox;
 
@@ -40,6 +42,7 @@ pub use batch::{
     extract_render_batches,
 };
 pub use components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
+pub use lod::{MeshLod, MeshLodError, MeshLods, select_mesh_lods};
 pub use resources::{
     AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, GpuAssetStats,
     RetainCpuData, ShaderError, ShaderStatus, UnknownDebugView,
@@ -81,7 +84,7 @@ pub enum RenderSystems {
 }
 
 /// Adds the render resources (lights, clear colour, debug view, stats, shader status, mesh and
-/// texture assets) and the extraction system, with the sprite and particle plugins
+/// texture assets), the level-of-detail and extraction systems, with the sprite and particle plugins
 /// ([`SpritePlugin`](crate::sprite::SpritePlugin),
 /// [`ParticlePlugin`](crate::particles::ParticlePlugin)) whose draw list the renderer's sprite
 /// pass draws. The GPU side is the [`Renderer`] the caller owns.
@@ -104,7 +107,10 @@ impl Plugin for RenderPlugin {
             .init_resource::<Assets<CubemapData>>()
             .add_systems(
                 Render,
-                extract_render_batches.in_set(RenderSystems::Extract),
+                (
+                    select_mesh_lods.before(RenderSystems::Extract),
+                    extract_render_batches.in_set(RenderSystems::Extract),
+                ),
             )
             .add_plugins((
                 crate::sprite::SpritePlugin,
