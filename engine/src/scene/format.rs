@@ -37,6 +37,10 @@ pub struct SceneFile {
     /// Many unnamed copies of a few meshes, placed at random in a spherical shell.
     #[serde(default)]
     pub scatter: Vec<ScatterDesc>,
+    /// Coarser meshes drawn far from the camera, per mesh file: every entity and scatter copy
+    /// drawing that mesh gets the levels (see [`MeshLodsDesc`]).
+    #[serde(default)]
+    pub mesh_lods: Vec<MeshLodsDesc>,
     /// The game's own section (enemies, weapons, rules: anything RON), which the engine skips
     /// and the game reads from the same file. Lets one scene file hold both.
     #[serde(default)]
@@ -272,6 +276,21 @@ pub struct ScatterDesc {
     /// Squash of the shell along Y (1 is a sphere, 0.2 a flat belt).
     #[serde(default = "one")]
     pub flatten_y: f32,
+}
+
+/// A mesh's levels of detail: `(mesh: "../rock.obj", levels: [("../rock_lod1.obj", 150),
+/// ("../rock_lod2.obj", 500)])`. Paths are relative to the scene file; `mesh` is named as the
+/// entities and scatters name it. Each level is drawn from its distance on (camera eye to the
+/// entity's origin, for world scale 1: an entity scaled by `s` switches at `s ×` the
+/// distance); distances must be above zero and increasing. A level must have the same
+/// materials, in the same order, as the mesh: it is drawn with the mesh's.
+#[derive(Debug, Clone, PartialEq, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct MeshLodsDesc {
+    /// The finest mesh (`.obj` or `.t3d`).
+    pub mesh: String,
+    /// Coarser meshes and the distance from which each is drawn, nearest first.
+    pub levels: Vec<(String, f32)>,
 }
 
 fn unit_range() -> (f32, f32) {

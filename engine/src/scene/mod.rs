@@ -25,8 +25,8 @@ pub use components::{
 pub use effects::{BlendDesc, EmitterDesc, MAX_SCENE_PARTICLES, SheetDesc, SpriteDesc};
 pub use error::{ModelError, ReloadError, SceneError};
 pub use format::{
-    CameraDesc, EntityDesc, Layer, MaterialDesc, ScatterDesc, SceneFile, SunDesc, TransformDesc,
-    line_of,
+    CameraDesc, EntityDesc, Layer, MaterialDesc, MeshLodsDesc, ScatterDesc, SceneFile, SunDesc,
+    TransformDesc, line_of,
 };
 pub use prefab::Prefab;
 pub use reload::{HotReload, ReloadReport, hot_reload, reload_changed_assets};

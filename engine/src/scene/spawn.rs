@@ -7,8 +7,8 @@ use super::components::{
 };
 use super::error::{ModelError, SceneError};
 use super::format::{
-    CameraDesc, EntityDesc, Layer, MaterialDesc, ScatterDesc, SceneFile, SunDesc, TransformDesc,
-    line_of,
+    CameraDesc, EntityDesc, Layer, MaterialDesc, MeshLodsDesc, ScatterDesc, SceneFile, SunDesc,
+    TransformDesc, line_of,
 };
 use crate::{
     assets::{
@@ -16,7 +16,10 @@ use crate::{
     },
     camera::Camera,
     flight::{FlightSettings, FlightState},
-    render::{AmbientLight, ClearColor, CockpitLayer, DirectionalLight, Material, Mesh},
+    render::{
+        AmbientLight, ClearColor, CockpitLayer, DirectionalLight, Material, Mesh, MeshLod,
+        MeshLodError, MeshLods,
+    },
     transform::Transform,
 };
 use bevy_ecs::{hierarchy::ChildOf, prelude::*};
@@ -63,6 +66,8 @@ pub struct PreparedScene {
     skybox: Option<CubemapData>,
     /// The `terrain` field's data, loaded (not yet in any store).
     terrain: Option<super::terrain::LoadedTerrain>,
+    /// The `mesh_lods` field: the levels of each listed mesh, by the mesh's handle.
+    lods: HashMap<Handle<MeshData>, MeshLods>,
 }
 
 /// Reads, parses, validates and loads the scene at `path` into `world`'s asset stores, without
@@ -93,6 +98,7 @@ pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, Sc
         Some(desc) => Some(super::terrain::load(path, &text, &loader.dir, desc)?),
         None => None,
     };
+    let lods = loader.plan_lods(&file.mesh_lods)?;
     let mut plans = Vec::with_capacity(file.entities.len());
     let mut by_name: HashMap<&str, usize> = HashMap::new();
     for (index, entity) in file.entities.iter().enumerate() {
@@ -159,6 +165,7 @@ pub fn prepare_scene(world: &mut World, path: &Path) -> Result<PreparedScene, Sc
         warnings,
         skybox,
         terrain,
+        lods,
     })
 }
 
@@ -189,8 +196,11 @@ pub fn apply_scene(world: &mut World, scene: PreparedScene) -> Entity {
         }
         let id = e.id();
         count += 1;
-        count += spawn_parts(world, id, &plan.parts, |child| {
+        count += spawn_parts(world, id, &plan.parts, |child, part| {
             child.insert(tag.clone());
+            if let Some(lods) = scene.lods.get(&part.mesh.mesh) {
+                child.insert(lods.clone());
+            }
             if plan.layer == Layer::Cockpit {
                 child.insert(CockpitLayer);
             }
@@ -354,6 +364,88 @@ impl Loader<'_> {
             name
         };
         line_of(self.text, needle)
+    }
+
+    /// The line of `file`, quoted, in the `mesh_lods` field (from its key on), or the key's.
+    fn lods_line(&self, file: &str) -> usize {
+        let start = line_of(self.text, "mesh_lods");
+        let quoted = format!("\"{file}\"");
+        self.text
+            .lines()
+            .enumerate()
+            .skip(start.saturating_sub(1))
+            .find(|(_, line)| {
+                let code = line.find("//").map_or(*line, |at| &line[..at]);
+                code.contains(&quoted)
+            })
+            .map_or(start, |(i, _)| i + 1)
+    }
+
+    /// Loads every mesh of the `mesh_lods` field and checks its levels.
+    fn plan_lods(
+        &mut self,
+        descs: &[MeshLodsDesc],
+    ) -> Result<HashMap<Handle<MeshData>, MeshLods>, SceneError> {
+        let mut lods = HashMap::new();
+        for desc in descs {
+            let invalid = |this: &Self, file: &str, message: String| SceneError::Invalid {
+                path: this.scene_path.to_path_buf(),
+                line: this.lods_line(file),
+                message: format!("mesh_lods of `{}`: {message}", desc.mesh),
+            };
+            let load = |this: &mut Self, file: &str| {
+                let path = this.dir.join(file);
+                load_model(this.world, &path, &mut this.warnings).map_err(|source| {
+                    SceneError::Mesh {
+                        path: this.scene_path.to_path_buf(),
+                        line: this.lods_line(file),
+                        entity: format!("mesh_lods of {}", desc.mesh),
+                        source: Box::new(source),
+                    }
+                })
+            };
+            let (base, _) = load(self, &desc.mesh)?;
+            let submeshes = |this: &Self, h| {
+                this.world
+                    .resource::<Assets<MeshData>>()
+                    .get(h)
+                    .map_or(0, |m: &MeshData| m.submeshes.len())
+            };
+            let mut levels = Vec::with_capacity(desc.levels.len());
+            for (file, distance) in &desc.levels {
+                let (mesh, _) = load(self, file)?;
+                let (want, got) = (submeshes(self, base), submeshes(self, mesh));
+                if want != got {
+                    return Err(invalid(
+                        self,
+                        file,
+                        format!(
+                            "level `{file}` has {got} material(s), the mesh has {want}; a level \
+                             is drawn with the mesh's materials"
+                        ),
+                    ));
+                }
+                levels.push(MeshLod {
+                    mesh,
+                    distance: *distance,
+                });
+            }
+            let chain = MeshLods::new(base, levels).map_err(|e| {
+                let level = match e {
+                    MeshLodError::BadDistance { level, .. }
+                    | MeshLodError::NotIncreasing { level, .. } => level,
+                };
+                let file = desc
+                    .levels
+                    .get(level.saturating_sub(1))
+                    .map_or(desc.mesh.as_str(), |l| l.0.as_str());
+                invalid(self, file, e.to_string())
+            })?;
+            if lods.insert(base, chain).is_some() {
+                return Err(invalid(self, &desc.mesh, "listed twice".to_owned()));
+            }
+        }
+        Ok(lods)
     }
 
     fn plan_entity(
@@ -563,7 +655,7 @@ pub fn spawn_model(
         log::warn!("{w}");
     }
     let root = world.spawn(transform).id();
-    spawn_parts(world, root, &parts, |_| {});
+    spawn_parts(world, root, &parts, |_, _| {});
     super::reload::watch_loaded_files(world);
     Ok(root)
 }
@@ -574,13 +666,13 @@ fn spawn_parts(
     world: &mut World,
     root: Entity,
     parts: &[Part],
-    mut extra: impl FnMut(&mut EntityWorldMut<'_>),
+    mut extra: impl FnMut(&mut EntityWorldMut<'_>, &Part),
 ) -> usize {
     match parts {
         [only] => {
             if let Ok(mut e) = world.get_entity_mut(root) {
                 e.insert((only.mesh, only.material, only.model));
-                extra(&mut e);
+                extra(&mut e, only);
             }
             0
         }
@@ -593,7 +685,7 @@ fn spawn_parts(
                     part.model,
                     ChildOf(root),
                 ));
-                extra(&mut child);
+                extra(&mut child, part);
             }
             parts.len()
         }
@@ -949,6 +1041,100 @@ mod tests {
             before,
             "old entities replaced, not added to"
         );
+    }
+
+    #[test]
+    fn mesh_lods_go_to_every_entity_drawing_the_mesh_and_bad_levels_are_errors_on_their_line() {
+        use crate::render::MeshLods;
+        let dir = std::env::temp_dir().join(format!("scene-lods-{}", std::process::id()));
+        std::fs::create_dir_all(&dir).ok();
+        let path = |f: &str| scenes().join(f).to_string_lossy().into_owned();
+        let (a, b, c) = (
+            path("../asteroids/asteroid_a.obj"),
+            path("../asteroids/asteroid_b.obj"),
+            path("../asteroids/asteroid_c.obj"),
+        );
+        // Two materials (no MTL: the importer's defaults), for the mismatch case.
+        let two = dir.join("two.obj");
+        std::fs::write(
+            &two,
+            "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nusemtl a\nf 1 2 3\nusemtl b\nf 2 4 3\n",
+        )
+        .ok();
+        let two = two.to_string_lossy().into_owned();
+        let scene = |lods: &str| {
+            format!(
+                "(\nentities: [\n(name: \"near\", mesh: \"{a}\"),\n(name: \"other\", mesh: \"{b}\"),\n],\n\
+                 scatter: [(name: \"belt\", meshes: [\"{a}\"], count: 5, radius: (10, 20))],\n\
+                 mesh_lods: [\n{lods}\n],\n)"
+            )
+        };
+        let file = dir.join("good.ron");
+        std::fs::write(
+            &file,
+            scene(&format!(
+                "(mesh: \"{a}\", levels: [(\"{b}\", 150), (\"{c}\", 500)]),"
+            )),
+        )
+        .ok();
+        let mut w = world();
+        load_scene(&mut w, &file).unwrap();
+        let cache = w.resource::<ModelCache>();
+        let handle = |p: &str| cache.mesh(Path::new(p)).unwrap();
+        let (ha, hb, hc) = (handle(&a), handle(&b), handle(&c));
+        let mut q = w.query::<(&Mesh, Option<&MeshLods>)>();
+        let drawn: Vec<_> = q.iter(&w).map(|(m, l)| (m.mesh, l.cloned())).collect();
+        let with = drawn.iter().filter(|(m, _)| *m == ha).count();
+        assert_eq!(
+            with, 6,
+            "the entity and the five scatter copies draw asteroid_a"
+        );
+        for (mesh, lods) in &drawn {
+            if *mesh == ha {
+                let lods = lods.as_ref().expect("asteroid_a's drawers have its levels");
+                assert_eq!(lods.base(), ha);
+                let levels: Vec<_> = lods.levels().iter().map(|l| (l.mesh, l.distance)).collect();
+                assert_eq!(levels, vec![(hb, 150.0), (hc, 500.0)]);
+            } else {
+                assert!(lods.is_none(), "other meshes get no levels");
+            }
+        }
+        let cases = [
+            (
+                format!("(mesh: \"{a}\", levels: [\n(\"{b}\", 500), (\"{c}\", 150)]),"),
+                ":9: mesh_lods of",
+                "level 2: distance 150 must be beyond the previous level's (500)",
+            ),
+            (
+                format!("(mesh: \"{a}\", levels: [\n(\"{b}\", 0)]),"),
+                ":9: mesh_lods of",
+                "level 1: distance 0 must be a finite number above 0",
+            ),
+            (
+                format!("(mesh: \"{a}\", levels: [\n(\"{two}\", 100)]),"),
+                ":9: mesh_lods of",
+                "has 2 material(s), the mesh has 1; a level is drawn with the mesh's materials",
+            ),
+            (
+                format!("(mesh: \"{a}\", levels: [\n(\"{a}.missing.obj\", 100)]),"),
+                ":9:",
+                "missing.obj",
+            ),
+        ];
+        for (i, (lods, at, want)) in cases.iter().enumerate() {
+            let file = dir.join(format!("bad{i}.ron"));
+            std::fs::write(&file, scene(lods)).ok();
+            let mut w = world();
+            let err = load_scene(&mut w, &file)
+                .map(|_| ())
+                .map_err(|e| format!("{e:#}"));
+            assert!(
+                err.as_ref()
+                    .is_err_and(|e| e.contains(at) && e.contains(want)),
+                "case {i}: expected {at:?} and {want:?}, got {err:?}"
+            );
+        }
+        std::fs::remove_dir_all(&dir).ok();
     }
 
     #[test]
