@@ -100,6 +100,24 @@ pub fn written_set(obj_path: &Path, set: &AssetSet) -> Result<()> {
             }
         ),
     }
+    for (i, lod) in set.lods.iter().enumerate() {
+        let path = obj_path.with_file_name(format!("{}_lod{}.obj", set.name, i + 1));
+        let shown = path.display();
+        let model = import_obj(&path, &ImportOptions::default())
+            .with_context(|| format!("{shown}: the engine cannot import what was written"))?;
+        ensure!(
+            model.report.warnings.is_empty()
+                && model.mesh.triangle_count() == lod.triangles.len()
+                && model.materials.len() == 1
+                && model.materials[0].name == set.name,
+            "{shown}: the engine reads {} triangles and {} material(s) with warnings {:?}; {} \
+             triangles and the set's one material were written",
+            model.mesh.triangle_count(),
+            model.materials.len(),
+            model.report.warnings,
+            lod.triangles.len()
+        );
+    }
     Ok(())
 }
 

@@ -1139,6 +1139,7 @@ pub fn build() -> AssetSet {
                   scale 0.05, 180 degrees about Y, offset (0, -0.8, 2.1) from the camera, after the\n\
                   importer negates Z."
             .into(),
+        lods: Vec::new(),
     }
 }
 

@@ -178,5 +178,6 @@ pub fn drone() -> AssetSet {
         comment: "Enemy drone: lathed hull, red eye at the nose (+Z in the engine), two swept\n\
                   fins with red tips, orange engine glow at the back. About 4.6 long, 6 wide."
             .into(),
+        lods: Vec::new(),
     }
 }

@@ -26,6 +26,9 @@ pub struct AssetSet {
     pub normal: Option<RgbaImage>,
     pub shininess: f32,
     pub comment: String,
+    /// Coarser versions of `mesh` for distant copies, written as `{name}_lod1.obj`, ... with the
+    /// same MTL.
+    pub lods: Vec<Mesh>,
 }
 
 /// Writes `bytes` to `path` through a temporary file in the same folder and a rename, so a
@@ -153,8 +156,8 @@ pub fn mtl_text(set: &AssetSet) -> String {
     )
 }
 
-/// Writes the set's five (six with a normal map) files into `dir` and returns their paths, the
-/// OBJ first.
+/// Writes the set's five (six with a normal map) files, and one OBJ per level of detail, into
+/// `dir` and returns their paths, the OBJ first.
 pub fn write_set(dir: &Path, set: &AssetSet) -> Result<Vec<PathBuf>> {
     let n = &set.name;
     let mut files = vec![
@@ -169,6 +172,18 @@ pub fn write_set(dir: &Path, set: &AssetSet) -> Result<Vec<PathBuf>> {
     ];
     if let Some(normal) = &set.normal {
         files.push((format!("{n}_normal.png"), png_bytes(normal, false)?));
+    }
+    for (i, lod) in set.lods.iter().enumerate() {
+        let comment = format!(
+            "{}\nLevel of detail {}: {} triangles, for distant copies.",
+            set.comment,
+            i + 1,
+            lod.triangles.len()
+        );
+        files.push((
+            format!("{n}_lod{}.obj", i + 1),
+            obj_text(lod, &format!("{n}.mtl"), n, &comment).into_bytes(),
+        ));
     }
     let mut written = Vec::new();
     for (file, bytes) in files {

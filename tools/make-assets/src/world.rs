@@ -190,12 +190,12 @@ fn asteroid_normal_map(spec: &AsteroidSpec) -> image::RgbaImage {
     })
 }
 
-pub fn asteroid(spec: &AsteroidSpec) -> AssetSet {
-    let craters = craters(spec);
-    let mut shape = shapes::icosphere(4);
+/// An asteroid's mesh on an icosphere of `subdivisions`.
+fn asteroid_mesh(spec: &AsteroidSpec, craters: &[Crater], subdivisions: u32) -> Mesh {
+    let mut shape = shapes::icosphere(subdivisions);
     let dirs: Vec<Vec3> = shape.vertices.iter().map(|v| v.pos).collect();
     for v in &mut shape.vertices {
-        let (r, _) = asteroid_height(spec, &craters, v.pos);
+        let (r, _) = asteroid_height(spec, craters, v.pos);
         v.pos = v.pos * r * spec.radius * spec.stretch;
     }
     shape.smooth_normals();
@@ -214,6 +214,22 @@ pub fn asteroid(spec: &AsteroidSpec) -> AssetSet {
         mesh.triangle(ids[0], ids[1], ids[2]);
     }
     mesh.orient_by_normals();
+    mesh
+}
+
+/// Icosphere subdivisions of an asteroid's levels: 5,120 triangles up close, then 1,280 and
+/// 320 for distant copies (the coarser spheres' vertices are the finer ones' corners, so the
+/// displaced shape is the same, sampled more coarsely).
+const ASTEROID_SUBDIVISIONS: [u32; 3] = [4, 3, 2];
+
+pub fn asteroid(spec: &AsteroidSpec) -> AssetSet {
+    let craters = craters(spec);
+    let [finest, coarser @ ..] = ASTEROID_SUBDIVISIONS;
+    let mesh = asteroid_mesh(spec, &craters, finest);
+    let lods = coarser
+        .iter()
+        .map(|&n| asteroid_mesh(spec, &craters, n))
+        .collect();
 
     // Paint every texel from the direction it maps to, so the cube seams do not show.
     let size = ASTEROID_TEXTURE;
@@ -270,6 +286,7 @@ pub fn asteroid(spec: &AsteroidSpec) -> AssetSet {
              the normal map from fine relief the mesh is too coarse to carry.",
             spec.name, spec.radius
         ),
+        lods,
     }
 }
 
@@ -581,6 +598,7 @@ pub fn station() -> AssetSet {
             "Ring space station: hub along +Y, habitat ring of radius 44, spokes, a mast with\n\
                   solar panels below. About 130 units across, centred on the hub."
                 .into(),
+        lods: Vec::new(),
     }
 }
 
@@ -689,5 +707,6 @@ pub fn terrain() -> AssetSet {
             "Planet surface tile: {TERRAIN_QUADS}x{TERRAIN_QUADS} heightfield, {TERRAIN_SIZE} units square,\n\
              heights 0..{TERRAIN_HEIGHT} in +Y, centred on the origin; planar UVs, u along +X, v along +Z."
         ),
+        lods: Vec::new(),
     }
 }

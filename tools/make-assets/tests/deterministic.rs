@@ -65,9 +65,10 @@ fn two_runs_write_identical_bytes_and_reproduce_the_committed_assets() {
     );
     assert_eq!(
         first.len(),
-        51,
-        "seven sets of five files, normal maps for the cockpit and the three asteroids, six \
-         skybox faces, two sprites and the terrain's descriptor and three images: {:?}",
+        57,
+        "seven sets of five files, normal maps for the cockpit and the three asteroids, two \
+         coarser OBJs for each asteroid, six skybox faces, two sprites and the terrain's \
+         descriptor and three images: {:?}",
         first.keys()
     );
     for (path, bytes) in &first {
