@@ -8,10 +8,12 @@ use crate::assets::{Aabb, Assets, Handle, MeshData};
 use crate::camera::{Camera, CameraView};
 use crate::transform::GlobalTransform;
 use bevy_ecs::prelude::*;
+use bevy_tasks::{ComputeTaskPool, TaskPool};
 use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::Range;
+use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
 
 /// One instance as the vertex shader reads it (vertex buffer, step mode `Instance`).
@@ -127,6 +129,9 @@ pub struct RenderBatches {
     groups: Groups,
     /// Per mesh handle index: its bounding sphere this frame (`Some(None)`: no such mesh).
     spheres: Vec<Option<Option<BoundingSphere>>>,
+    /// The groups of each chunk of a frame extracted in parallel, local to the chunk (kept
+    /// for their allocations).
+    chunks: Vec<Groups>,
 }
 
 #[derive(Debug, Default)]
@@ -136,28 +141,110 @@ struct Groups {
     entries: Vec<(BatchKey, Material, u32, u32)>,
     /// The group of each drawable in query order (`u32::MAX`: hidden).
     slots: Vec<u32>,
-    /// Recently looked-up keys and their groups, direct-mapped by a cheap hash of the mesh
-    /// and material: neighbours in a table, and entities interleaved over a few groups, hit
-    /// here instead of hashing the whole key.
-    recent: [Option<(BatchKey, u32)>; RECENT_KEYS],
+    /// Recently looked-up keys and their groups, in sets of two picked by a hash of the
+    /// whole key: neighbours in a table, and entities interleaved over a few groups, hit here
+    /// instead of hashing the whole key for the map.
+    recent: [[Option<(BatchKey, u32)>; 2]; RECENT_SETS],
 }
 
-/// Size of [`Groups::recent`] (a power of two).
-const RECENT_KEYS: usize = 32;
+/// Sets in [`Groups::recent`] (a power of two).
+const RECENT_SETS: usize = 32;
+
+impl Groups {
+    /// Empties the table (a chunk's local groups, which need no stable indices).
+    fn clear(&mut self) {
+        self.index.clear();
+        self.entries.clear();
+        self.slots.clear();
+        self.recent = [[None; 2]; RECENT_SETS];
+    }
+
+    /// The group of `key`, appended (with `material` and no instances) when new.
+    #[inline]
+    fn group_of(&mut self, key: BatchKey, material: &Material) -> u32 {
+        let set = &mut self.recent[key.recent_set()];
+        match set {
+            [Some((k, s)), _] | [_, Some((k, s))] if *k == key => *s,
+            _ => {
+                let s = match self.index.get(&key) {
+                    Some(&i) => i as u32,
+                    None => {
+                        let i = self.entries.len();
+                        self.entries.push((key, *material, 0, 0));
+                        self.index.insert(key, i);
+                        i as u32
+                    }
+                };
+                // The newest in front, the older one second, the oldest forgotten.
+                *set = [Some((key, s)), set[0]];
+                s
+            }
+        }
+    }
+
+    /// Counts one drawable (`None`: hidden) into its group and records its slot.
+    #[inline]
+    fn count(&mut self, item: Option<(&Mesh, &Material, &GlobalTransform, RenderLayer)>) {
+        let Some((mesh, material, global, layer)) = item else {
+            self.slots.push(u32::MAX);
+            return;
+        };
+        let key = BatchKey {
+            layer,
+            mirrored: global.is_mirrored(),
+            mesh: mesh.mesh,
+            submesh: mesh.submesh,
+            material: material.key(),
+        };
+        let slot = self.group_of(key, material);
+        if let Some(e) = self.entries.get_mut(slot as usize) {
+            e.2 += 1;
+        }
+        self.slots.push(slot);
+    }
+}
 
 impl BatchKey {
+    /// The set of [`Groups::recent`] that may hold this key: a hash of every word of the key
+    /// made of independent multiplies (no dependency chain, so it vectorises), its top bits.
     #[inline]
-    fn recent_slot(&self) -> usize {
-        let m = &self.material.0;
-        let h = self.mesh.index().wrapping_mul(0x9E37_79B9)
-            ^ m[0].wrapping_mul(0x85EB_CA6B)
-            ^ m[3].rotate_left(7)
-            ^ m[4].rotate_left(13)
-            ^ m[7].rotate_left(19)
-            ^ u32::from(self.mirrored) << 3
-            ^ (self.layer as u32) << 4
-            ^ self.submesh.map_or(0, |s| s.wrapping_mul(0xC2B2_AE35));
-        (h ^ (h >> 16)) as usize & (RECENT_KEYS - 1)
+    fn recent_set(&self) -> usize {
+        const ODD: [u32; 19] = [
+            0x52E6_B439,
+            0xF2A7_4DE5,
+            0x269E_0D37,
+            0x6513_270F,
+            0xA6A3_A451,
+            0x0C5C_7FD1,
+            0x128B_2F33,
+            0xD23F_0825,
+            0x892F_902B,
+            0x1818_E811,
+            0x5D9D_C9F9,
+            0x9531_985D,
+            0x0ED9_0475,
+            0xE8E2_5D95,
+            0x81E7_4EF5,
+            0x36F6_75CD,
+            0x0999_50D9,
+            0x1600_A35B,
+            0x6F03_675B,
+        ];
+        let mut h = self
+            .mesh
+            .index()
+            .wrapping_mul(0x6B0D_549B)
+            .wrapping_add(
+                self.submesh
+                    .map_or(0x11E2_0B8F, |s| s.wrapping_mul(0x3D9C_1725)),
+            )
+            .wrapping_add(
+                (u32::from(self.mirrored) | (self.layer as u32) << 1).wrapping_mul(0x1738_F7D9),
+            );
+        for (word, k) in self.material.0.iter().zip(ODD) {
+            h = h.wrapping_add(word.wrapping_mul(k));
+        }
+        (h >> (32 - RECENT_SETS.trailing_zeros())) as usize
     }
 }
 
@@ -180,44 +267,14 @@ impl RenderBatches {
         }
         g.slots.clear();
         // Group indices may have moved (retain above): forget them.
-        g.recent = [None; RECENT_KEYS];
+        g.recent = [[None; 2]; RECENT_SETS];
     }
 
     /// Counts one drawable (`None`: hidden) into its group. Call in query order, then
     /// [`Self::layout`], then [`Self::write`] in the same order.
     #[inline]
     pub fn count(&mut self, item: Option<(&Mesh, &Material, &GlobalTransform, RenderLayer)>) {
-        let g = &mut self.groups;
-        let Some((mesh, material, global, layer)) = item else {
-            g.slots.push(u32::MAX);
-            return;
-        };
-        let key = BatchKey {
-            layer,
-            mirrored: global.is_mirrored(),
-            mesh: mesh.mesh,
-            submesh: mesh.submesh,
-            material: material.key(),
-        };
-        let recent = key.recent_slot();
-        let slot = match g.recent[recent] {
-            Some((k, s)) if k == key => s,
-            _ => {
-                let s = match g.index.get(&key) {
-                    Some(&i) => i as u32,
-                    None => {
-                        let i = g.entries.len();
-                        g.entries.push((key, *material, 0, 0));
-                        g.index.insert(key, i);
-                        i as u32
-                    }
-                };
-                g.recent[recent] = Some((key, s));
-                s
-            }
-        };
-        g.entries[slot as usize].2 += 1;
-        g.slots.push(slot);
+        self.groups.count(item);
     }
 
     /// Lays the groups out, world layer first: fills [`Self::batches`] and sizes
@@ -344,58 +401,367 @@ pub type DrawableQuery<'w, 's> = Query<
     ),
 >;
 
+/// Drawables from this many up are extracted on every thread of the [`ComputeTaskPool`];
+/// below, on the calling thread alone, with no task overhead.
+const PARALLEL_MIN_DRAWABLES: usize = 8192;
+
+/// The fewest rows a chunk of a parallel extraction gets (small tables are merged into one
+/// chunk, large ones cut into several).
+const CHUNK_MIN_ROWS: usize = 1024;
+
+/// Chunks per pool thread in a parallel extraction, so a thread that falls behind leaves
+/// its share to the others.
+const CHUNKS_PER_THREAD: usize = 8;
+
 /// Extracts the visible drawables into [`RenderBatches`], grouped for instancing.
 ///
 /// **Reads** `Mesh`, `Material`, `GlobalTransform`, `Visibility`, `CockpitLayer`, the first
 /// `Camera`'s `CameraView`. **Writes** [`RenderBatches`], [`FrameStats`] (`batches`,
 /// `instances`, `extract`). Runs in `Render`, so after transform propagation and the camera
 /// views of `PostUpdate`.
+///
+/// # Cost
+///
+/// Two passes over the drawables: one counts each into its group (after the frustum and
+/// visibility tests), the other writes its instance data straight into its place, so the
+/// instance data is written once, already contiguous per batch. From
+/// `PARALLEL_MIN_DRAWABLES` (8192) drawables up, both passes are shared out in chunks of table
+/// rows over the [`ComputeTaskPool`]'s threads, the calling thread included. The result is the
+/// same either way: the same batches in the same order, and the instances of each batch in
+/// query order.
 pub fn extract_render_batches(
+    batches: ResMut<RenderBatches>,
+    stats: ResMut<FrameStats>,
+    cameras: Query<&CameraView, With<Camera>>,
+    meshes: Option<Res<Assets<MeshData>>>,
+    drawables: DrawableQuery,
+) {
+    extract(
+        batches,
+        stats,
+        cameras,
+        meshes,
+        drawables,
+        PARALLEL_MIN_DRAWABLES,
+    );
+}
+
+/// [`extract_render_batches`], parallel from `parallel_min` drawables up.
+fn extract(
     mut batches: ResMut<RenderBatches>,
     mut stats: ResMut<FrameStats>,
     cameras: Query<&CameraView, With<Camera>>,
     meshes: Option<Res<Assets<MeshData>>>,
     drawables: DrawableQuery,
+    parallel_min: usize,
 ) {
     let start = Instant::now();
     let camera = cameras.iter().next().copied();
     batches.begin(camera);
     let frustum = camera.map(|view| Frustum::from_clip_from_world(view.clip_from_world));
-    // Each mesh's bounding sphere, worked out once per frame.
+    let meshes = meshes.as_deref();
+    let tables = drawables.contiguous_iter().ok().map(|tables| {
+        tables
+            .map(|(meshes, materials, globals, visibility, cockpit)| Rows {
+                meshes,
+                materials,
+                globals,
+                visibility,
+                cockpit,
+            })
+            .collect::<Vec<_>>()
+    });
+    match tables {
+        Some(tables) if tables.iter().map(Rows::len).sum::<usize>() >= parallel_min => {
+            extract_parallel(&mut batches, frustum.as_ref(), meshes, &tables);
+        }
+        _ => extract_on_this_thread(&mut batches, frustum.as_ref(), meshes, &drawables),
+    }
+    stats.batches = batches.batches.len() as u32;
+    stats.instances = batches.instances.len() as u32;
+    stats.extract = start.elapsed();
+}
+
+/// Whether a drawable is drawn: not hidden, and in view (always, on the cockpit layer, which
+/// rides with the camera).
+#[inline]
+fn is_drawn(
+    frustum: Option<&Frustum>,
+    sphere: impl FnOnce() -> Option<BoundingSphere>,
+    global: &GlobalTransform,
+    visibility: Option<&Visibility>,
+    cockpit: bool,
+) -> bool {
+    visibility != Some(&Visibility::Hidden)
+        && (cockpit
+            || frustum.is_none_or(|frustum| {
+                sphere().is_none_or(|sphere| frustum.intersects_sphere(sphere, global))
+            }))
+}
+
+/// The layer of a drawable.
+#[inline]
+fn layer_of(cockpit: bool) -> RenderLayer {
+    if cockpit {
+        RenderLayer::Cockpit
+    } else {
+        RenderLayer::World
+    }
+}
+
+/// Both passes one entity at a time, in query order (small frames, or drawables that are not
+/// all table-stored). Each mesh's bounding sphere is worked out on first use.
+fn extract_on_this_thread(
+    batches: &mut RenderBatches,
+    frustum: Option<&Frustum>,
+    meshes: Option<&Assets<MeshData>>,
+    drawables: &DrawableQuery,
+) {
     let mut spheres = std::mem::take(&mut batches.spheres);
     spheres.clear();
-    // Two passes over the query: count into groups, then write each instance in place, so
-    // the instance data is written once, already contiguous per batch.
-    for (mesh, material, global, visibility, cockpit) in &drawables {
-        let layer = if cockpit {
-            RenderLayer::Cockpit
-        } else {
-            RenderLayer::World
+    for (mesh, material, global, visibility, cockpit) in drawables {
+        let sphere = || {
+            let index = mesh.mesh.index() as usize;
+            if index >= spheres.len() {
+                spheres.resize(index + 1, None);
+            }
+            *spheres[index].get_or_insert_with(|| {
+                meshes
+                    .and_then(|m| m.get(mesh.mesh))
+                    .map(|data| BoundingSphere::of(&data.bounds))
+            })
         };
-        // The cockpit layer rides with the camera: never culled.
-        let in_view = cockpit
-            || frustum.as_ref().is_none_or(|frustum| {
-                let index = mesh.mesh.index() as usize;
-                if index >= spheres.len() {
-                    spheres.resize(index + 1, None);
-                }
-                let sphere = *spheres[index].get_or_insert_with(|| {
-                    meshes
-                        .as_deref()
-                        .and_then(|m| m.get(mesh.mesh))
-                        .map(|data| BoundingSphere::of(&data.bounds))
-                });
-                sphere.is_none_or(|sphere| frustum.intersects_sphere(sphere, global))
-            });
-        let visible = in_view && visibility != Some(&Visibility::Hidden);
-        batches.count(visible.then_some((mesh, material, global, layer)));
+        let drawn = is_drawn(frustum, sphere, global, visibility, cockpit);
+        batches.count(drawn.then_some((mesh, material, global, layer_of(cockpit))));
     }
     batches.spheres = spheres;
     batches.layout();
     batches.write(drawables.iter().map(|(_, _, global, _, _)| global));
-    stats.batches = batches.batches.len() as u32;
-    stats.instances = batches.instances.len() as u32;
-    stats.extract = start.elapsed();
+}
+
+/// Consecutive rows of one table of drawables.
+#[derive(Debug, Clone, Copy)]
+struct Rows<'a> {
+    meshes: &'a [Mesh],
+    materials: &'a [Material],
+    globals: &'a [GlobalTransform],
+    visibility: Option<&'a [Visibility]>,
+    cockpit: bool,
+}
+
+impl<'a> Rows<'a> {
+    fn len(&self) -> usize {
+        self.meshes
+            .len()
+            .min(self.materials.len())
+            .min(self.globals.len())
+    }
+
+    /// These rows cut into pieces of at most `rows` (at least one row each).
+    fn pieces(self, rows: usize) -> impl Iterator<Item = Rows<'a>> {
+        let len = self.len();
+        let rows = rows.max(1);
+        (0..len).step_by(rows).map(move |at| {
+            let end = (at + rows).min(len);
+            Rows {
+                meshes: &self.meshes[at..end],
+                materials: &self.materials[at..end],
+                globals: &self.globals[at..end],
+                visibility: self.visibility.and_then(|v| v.get(at..end)),
+                cockpit: self.cockpit,
+            }
+        })
+    }
+
+    /// Counts these rows, in order, into `groups` (frustum test with the `spheres` table).
+    fn count(
+        &self,
+        groups: &mut Groups,
+        frustum: Option<&Frustum>,
+        spheres: &[Option<Option<BoundingSphere>>],
+    ) {
+        let layer = layer_of(self.cockpit);
+        let rows = self.meshes.iter().zip(self.materials).zip(self.globals);
+        for (i, ((mesh, material), global)) in rows.enumerate() {
+            let visibility = self.visibility.and_then(|v| v.get(i));
+            let sphere = || {
+                spheres
+                    .get(mesh.mesh.index() as usize)
+                    .copied()
+                    .flatten()
+                    .flatten()
+            };
+            let drawn = is_drawn(frustum, sphere, global, visibility, self.cockpit);
+            groups.count(drawn.then_some((mesh, material, global, layer)));
+        }
+    }
+}
+
+/// One chunk of a parallel extraction: consecutive pieces of rows (whole small tables, or
+/// part of a large one), in query order.
+type Chunk<'a, 'r> = &'r [Rows<'a>];
+
+/// Both passes shared out over the [`ComputeTaskPool`] in chunks of rows, in two steps each:
+///
+/// 1. Each chunk counts its rows into groups of its own. The chunks' groups are then merged
+///    in chunk order into the frame's, so a group's index is where its key first appears in
+///    query order, as on one thread, and the frame's groups are laid out into batches.
+/// 2. Each batch's range is cut by chunk, in chunk order (the instances of a batch stay in
+///    query order), and each chunk writes its instances into its own disjoint sub-slices.
+fn extract_parallel(
+    batches: &mut RenderBatches,
+    frustum: Option<&Frustum>,
+    meshes: Option<&Assets<MeshData>>,
+    tables: &[Rows<'_>],
+) {
+    let pool = ComputeTaskPool::get_or_init(TaskPool::default);
+    let threads = pool.thread_num().max(1);
+    let total: usize = tables.iter().map(Rows::len).sum();
+    let chunk_rows = total
+        .div_ceil(threads * CHUNKS_PER_THREAD)
+        .max(CHUNK_MIN_ROWS);
+
+    // Every mesh's bounding sphere, read by all chunks (mesh indices are never reused, so
+    // this is what the lazy per-mesh table of one thread would hold).
+    let mut spheres = std::mem::take(&mut batches.spheres);
+    spheres.clear();
+    for (handle, data) in meshes.into_iter().flat_map(|m| m.iter()) {
+        let index = handle.index() as usize;
+        if index >= spheres.len() {
+            spheres.resize(index + 1, None);
+        }
+        spheres[index] = Some(Some(BoundingSphere::of(&data.bounds)));
+    }
+
+    // Pieces of at most `chunk_rows`, gathered into chunks of at least `chunk_rows`.
+    let pieces: Vec<Rows<'_>> = tables
+        .iter()
+        .flat_map(|table| table.pieces(chunk_rows))
+        .collect();
+    let mut chunks: Vec<Chunk<'_, '_>> = Vec::new();
+    let mut first = 0;
+    let mut rows = 0;
+    for (i, piece) in pieces.iter().enumerate() {
+        rows += piece.len();
+        if rows >= chunk_rows || i + 1 == pieces.len() {
+            chunks.push(&pieces[first..=i]);
+            first = i + 1;
+            rows = 0;
+        }
+    }
+
+    // 1. Count, each chunk into its own groups.
+    let mut locals = std::mem::take(&mut batches.chunks);
+    if locals.len() < chunks.len() {
+        locals.resize_with(chunks.len(), Groups::default);
+    }
+    let spheres_ref = &spheres[..];
+    share_out(
+        pool,
+        chunks.iter().zip(locals.iter_mut()).collect(),
+        |(chunk, groups)| {
+            groups.clear();
+            for piece in chunk.iter() {
+                piece.count(groups, frustum, spheres_ref);
+            }
+        },
+    );
+    let locals_used = &mut locals[..chunks.len()];
+    // Merge in chunk order: each local group learns its frame group (`.3` holds it for now).
+    for local in locals_used.iter_mut() {
+        for e in &mut local.entries {
+            let group = batches.groups.group_of(e.0, &e.1);
+            if let Some(g) = batches.groups.entries.get_mut(group as usize) {
+                g.2 += e.2;
+            }
+            e.3 = group;
+        }
+    }
+    batches.layout();
+    // Each local group's first instance: its frame group's cursor, in chunk order.
+    let mut ranges: Vec<(u32, usize, usize)> = Vec::new();
+    for (c, local) in locals_used.iter_mut().enumerate() {
+        for (i, e) in local.entries.iter_mut().enumerate() {
+            let Some(g) = batches.groups.entries.get_mut(e.3 as usize) else {
+                e.2 = 0;
+                continue;
+            };
+            e.3 = g.3;
+            g.3 += e.2;
+            ranges.push((e.3, c, i));
+        }
+    }
+    ranges.sort_unstable();
+
+    // 2. Write, each chunk into its own sub-slices of the instances.
+    let mut outs: Vec<Vec<std::slice::IterMut<'_, InstanceData>>> = locals_used
+        .iter()
+        .map(|local| local.entries.iter().map(|_| [].iter_mut()).collect())
+        .collect();
+    let mut rest = &mut batches.instances[..];
+    let mut at = 0u32;
+    for &(start, c, i) in &ranges {
+        let len = locals_used[c].entries[i].2;
+        // The ranges tile the instances from 0, in order: `start == at` always.
+        if start != at {
+            break;
+        }
+        let Some((head, tail)) = std::mem::take(&mut rest).split_at_mut_checked(len as usize)
+        else {
+            break;
+        };
+        if let Some(out) = outs.get_mut(c).and_then(|outs| outs.get_mut(i)) {
+            *out = head.iter_mut();
+        }
+        rest = tail;
+        at = start + len;
+    }
+    share_out(
+        pool,
+        chunks
+            .iter()
+            .zip(locals_used.iter())
+            .zip(outs.iter_mut())
+            .collect(),
+        |((chunk, groups), outs)| {
+            let globals = chunk.iter().flat_map(|piece| piece.globals);
+            for (global, &slot) in globals.zip(&groups.slots) {
+                if let Some(dst) = outs.get_mut(slot as usize).and_then(Iterator::next) {
+                    *dst = InstanceData::from_global(global);
+                }
+            }
+        },
+    );
+    batches.chunks = locals;
+    batches.spheres = spheres;
+}
+
+/// Runs `work` on every item, shared out over the calling thread and up to
+/// `pool.thread_num() - 1` pool threads, which take the items in turn.
+fn share_out<T: Send>(pool: &TaskPool, items: Vec<T>, work: impl Fn(T) + Sync) {
+    let helpers = pool
+        .thread_num()
+        .saturating_sub(1)
+        .min(items.len().saturating_sub(1));
+    let queue = Mutex::new(items.into_iter());
+    let take = || {
+        loop {
+            let next = queue.lock().unwrap_or_else(PoisonError::into_inner).next();
+            let Some(item) = next else { break };
+            work(item);
+        }
+    };
+    if helpers == 0 {
+        take();
+        return;
+    }
+    let take = &take;
+    pool.scope(|scope| {
+        for _ in 0..helpers {
+            scope.spawn(async move { take() });
+        }
+        take();
+    });
 }
 
 #[cfg(test)]
@@ -557,5 +923,154 @@ mod tests {
         run(&mut world);
         assert_eq!(world.resource::<RenderBatches>().instances.capacity(), cap);
         assert_eq!(world.resource::<FrameStats>().instances, 10);
+    }
+
+    /// [`extract`] on one thread whatever the number of drawables.
+    fn extract_sequential(
+        batches: ResMut<RenderBatches>,
+        stats: ResMut<FrameStats>,
+        cameras: Query<&CameraView, With<Camera>>,
+        meshes: Option<Res<Assets<MeshData>>>,
+        drawables: DrawableQuery,
+    ) {
+        extract(batches, stats, cameras, meshes, drawables, usize::MAX);
+    }
+
+    /// Runs `system` with `batches` as the world's [`RenderBatches`] and gives them back.
+    fn run_with<M>(
+        world: &mut World,
+        batches: RenderBatches,
+        system: impl IntoSystem<(), (), M> + 'static,
+    ) -> RenderBatches {
+        world.insert_resource(batches);
+        world.init_resource::<FrameStats>();
+        world.run_system_cached(system).unwrap();
+        world.remove_resource::<RenderBatches>().unwrap()
+    }
+
+    #[derive(Component)]
+    struct Tag;
+
+    #[test]
+    fn parallel_extraction_matches_one_thread_exactly() {
+        let mut world = World::new();
+        let mut assets = Assets::<MeshData>::default();
+        let cube = |assets: &mut Assets<MeshData>| {
+            assets.add(MeshData {
+                vertices: vec![],
+                indices: vec![],
+                bounds: Aabb {
+                    min: [-0.5; 3],
+                    max: [0.5; 3],
+                },
+                submeshes: vec![],
+                material_names: vec![],
+            })
+        };
+        let meshes = [cube(&mut assets), cube(&mut assets), cube(&mut assets)];
+        let gone = cube(&mut assets);
+        assets.remove(gone); // no bounds: never culled
+        world.insert_resource(assets);
+        let camera = crate::camera::Camera::default();
+        let clip_from_view = camera.clip_from_view();
+        world.spawn((
+            camera,
+            CameraView {
+                clip_from_view,
+                clip_from_world: clip_from_view,
+                ..CameraView::default()
+            },
+        ));
+        let materials = [0.2, 0.5, 0.8].map(|c_d| Material {
+            c_d,
+            ..Material::default()
+        });
+        let n = 3 * PARALLEL_MIN_DRAWABLES;
+        for i in 0..n {
+            // Most in view ahead, every 7th far to the side (culled), every 11th mirrored.
+            let x = if i % 7 == 0 {
+                500.0
+            } else {
+                (i % 9) as f32 - 4.0
+            };
+            let sx = if i % 11 == 0 { -1.0 } else { 1.0 };
+            let global = GlobalTransform::from_matrix(
+                Mat4::from_translation(Vec3::new(x, (i % 5) as f32 - 2.0, 10.0 + i as f32 * 1e-3))
+                    * Mat4::from_scale(Vec3::new(sx, 1.0, 1.0)),
+            );
+            let mesh = match i % 13 {
+                0 => Mesh::new(gone),
+                1 => Mesh {
+                    submesh: Some(1),
+                    ..Mesh::new(meshes[0])
+                },
+                k => Mesh::new(meshes[k % 3]),
+            };
+            let mut entity =
+                world.spawn((mesh, materials[i % 3 / 2 + (i % 17 == 0) as usize], global));
+            // Several tables: a tag, the cockpit layer, hidden ones.
+            match i % 10 {
+                0 => {
+                    entity.insert(CockpitLayer);
+                }
+                1 => {
+                    entity.insert(Visibility::Hidden);
+                }
+                2 | 3 => {
+                    entity.insert(Tag);
+                }
+                _ => {}
+            }
+        }
+        let (mut parallel, mut one_thread) = (RenderBatches::default(), RenderBatches::default());
+        for frame in 0..3 {
+            parallel = run_with(&mut world, parallel, extract_render_batches);
+            one_thread = run_with(&mut world, one_thread, extract_sequential);
+            assert!(
+                parallel.chunks.len() > 1,
+                "frame {frame}: extracted in several chunks"
+            );
+            assert!(parallel.batches.len() >= 8, "frame {frame}: a varied scene");
+            assert!(
+                parallel
+                    .batches
+                    .iter()
+                    .any(|b| b.key.mirrored && b.key.layer == RenderLayer::Cockpit)
+            );
+            let instances = parallel.instances.len();
+            assert!(
+                instances < n * 9 / 10 && instances > n / 2,
+                "frame {frame}: hidden and culled entities are left out ({instances} of {n})"
+            );
+            assert!(
+                parallel.batches == one_thread.batches,
+                "frame {frame}: batches"
+            );
+            assert!(
+                parallel.instances == one_thread.instances,
+                "frame {frame}: instances"
+            );
+            // The next frame: some despawned, some shown, some moved into view.
+            let entities: Vec<Entity> = world
+                .query_filtered::<Entity, With<Mesh>>()
+                .iter(&world)
+                .collect();
+            for (i, entity) in entities.into_iter().enumerate() {
+                match (i + frame) % 23 {
+                    0 => {
+                        world.despawn(entity);
+                    }
+                    1 => {
+                        world.entity_mut(entity).insert(Visibility::Visible);
+                    }
+                    2 => {
+                        world
+                            .entity_mut(entity)
+                            .insert(GlobalTransform::from_translation(Vec3::new(0.0, 0.0, 20.0)));
+                    }
+                    _ => {}
+                }
+            }
+        }
     }
 }
