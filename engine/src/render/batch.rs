@@ -160,7 +160,7 @@ impl Groups {
     }
 
     /// The group of `key`, appended (with `material` and no instances) when new.
-    #[inline]
+    #[inline(always)]
     fn group_of(&mut self, key: BatchKey, material: &Material) -> u32 {
         let set = &mut self.recent[key.recent_set()];
         match set {
@@ -321,10 +321,13 @@ impl RenderBatches {
 /// The six planes of a view frustum, for culling bounding spheres.
 #[derive(Debug, Clone, Copy)]
 pub struct Frustum {
-    /// Unit plane normals and offsets: a point `p` is inside when `normal · p + d ≥ 0` for
-    /// every plane.
-    normals: [glam::Vec3A; 6],
-    offsets: [f32; 6],
+    /// Unit plane normals and offsets, one plane per lane: a point `p` is inside when
+    /// `normal · p + d ≥ 0` for every plane. Planes 0–3 in the first vector, 4 and 5 (twice)
+    /// in the second, so one sphere is tested against all six with a few vector operations.
+    xs: [Vec4; 2],
+    ys: [Vec4; 2],
+    zs: [Vec4; 2],
+    ds: [Vec4; 2],
 }
 
 impl Frustum {
@@ -339,9 +342,18 @@ impl Frustum {
                 Vec4::new(0.0, 0.0, 0.0, 1.0) // degenerate: culls nothing
             }
         });
+        let lanes = |component: fn(Vec4) -> f32| {
+            let c = planes.map(component);
+            [
+                Vec4::new(c[0], c[1], c[2], c[3]),
+                Vec4::new(c[4], c[5], c[4], c[5]),
+            ]
+        };
         Self {
-            normals: planes.map(|p| p.truncate().into()),
-            offsets: planes.map(|p| p.w),
+            xs: lanes(|p| p.x),
+            ys: lanes(|p| p.y),
+            zs: lanes(|p| p.z),
+            ds: lanes(|p| p.w),
         }
     }
 
@@ -361,10 +373,18 @@ impl Frustum {
         if !(radius.is_finite() && centre.is_finite()) {
             return true;
         }
-        self.normals
-            .iter()
-            .zip(&self.offsets)
-            .all(|(n, d)| n.dot(centre) + d >= -radius)
+        let (x, y, z) = (
+            Vec4::splat(centre.x),
+            Vec4::splat(centre.y),
+            Vec4::splat(centre.z),
+        );
+        let least = Vec4::splat(-radius);
+        let inside = |i: usize| {
+            (self.xs[i] * x + self.ys[i] * y + self.zs[i] * z + self.ds[i])
+                .cmpge(least)
+                .all()
+        };
+        inside(0) && inside(1)
     }
 }
 
@@ -738,7 +758,7 @@ fn extract_parallel(
 
 /// Runs `work` on every item, shared out over the calling thread and up to
 /// `pool.thread_num() - 1` pool threads, which take the items in turn.
-fn share_out<T: Send>(pool: &TaskPool, items: Vec<T>, work: impl Fn(T) + Sync) {
+pub(crate) fn share_out<T: Send>(pool: &TaskPool, items: Vec<T>, work: impl Fn(T) + Sync) {
     let helpers = pool
         .thread_num()
         .saturating_sub(1)
