@@ -34,7 +34,7 @@ impl InstanceData {
     /// The instance data of a world transform.
     #[inline]
     pub fn from_global(global: &GlobalTransform) -> Self {
-        let n = global.normal_matrix();
+        let n = global.normal_matrix3a();
         Self {
             world_from_local: global.to_matrix().to_cols_array_2d(),
             normal_from_local: [
@@ -164,7 +164,7 @@ impl Groups {
     fn group_of(&mut self, key: BatchKey, material: &Material) -> u32 {
         let set = &mut self.recent[key.recent_set()];
         match set {
-            [Some((k, s)), _] | [_, Some((k, s))] if *k == key => *s,
+            [Some((k, s)), _] | [_, Some((k, s))] if k.same_as(&key) => *s,
             _ => {
                 let s = match self.index.get(&key) {
                     Some(&i) => i as u32,
@@ -205,6 +205,23 @@ impl Groups {
 }
 
 impl BatchKey {
+    /// `self == other`, without branches or a call (the derived equality calls `memcmp` for
+    /// the material's words): the test of every cache hit.
+    #[inline(always)]
+    fn same_as(&self, other: &Self) -> bool {
+        let words = self
+            .material
+            .0
+            .iter()
+            .zip(&other.material.0)
+            .fold(0, |diff, (a, b)| diff | (a ^ b));
+        words == 0
+            && self.mesh == other.mesh
+            && self.submesh == other.submesh
+            && self.mirrored == other.mirrored
+            && self.layer == other.layer
+    }
+
     /// The set of [`Groups::recent`] that may hold this key: a hash of every word of the key
     /// made of independent multiplies (no dependency chain, so it vectorises), its top bits.
     #[inline]

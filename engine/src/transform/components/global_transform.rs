@@ -1,6 +1,6 @@
 use super::Transform;
 use bevy_ecs::component::Component;
-use glam::{Affine3A, Mat3, Mat4, Vec3};
+use glam::{Affine3A, Mat3, Mat3A, Mat4, Vec3};
 
 /// The world matrix of an entity: its [`Transform`] composed with all of its ancestors'.
 ///
@@ -81,16 +81,23 @@ impl GlobalTransform {
     /// still maps the normals of the faces that keep an area (those of a squashed axis) to
     /// the right direction — or the identity when even that is zero or not finite.
     pub fn normal_matrix(&self) -> Mat3 {
+        Mat3::from(self.normal_matrix3a())
+    }
+
+    /// [`Self::normal_matrix`] with 16-byte columns, as the renderer packs it (no unaligned
+    /// reloads of 12-byte columns on the way).
+    #[inline]
+    pub(crate) fn normal_matrix3a(&self) -> Mat3A {
         let m = self.0.matrix3;
         // The inverse-transpose is the cofactor matrix over the determinant: one set of cross
         // products serves the determinant, the inverse and the fallback (this runs once per
         // drawn instance per frame).
-        let cofactor = Mat3::from_cols(
-            m.y_axis.cross(m.z_axis).into(),
-            m.z_axis.cross(m.x_axis).into(),
-            m.x_axis.cross(m.y_axis).into(),
+        let cofactor = Mat3A::from_cols(
+            m.y_axis.cross(m.z_axis),
+            m.z_axis.cross(m.x_axis),
+            m.x_axis.cross(m.y_axis),
         );
-        let det = Vec3::from(m.x_axis).dot(cofactor.x_axis);
+        let det = Vec3::from(m.x_axis).dot(Vec3::from(cofactor.x_axis));
         // |x|·|y|·|z| in f64, where the product of squares cannot overflow.
         let scale = (f64::from(m.x_axis.length_squared())
             * f64::from(m.y_axis.length_squared())
@@ -116,7 +123,7 @@ impl GlobalTransform {
                 return n;
             }
         }
-        Mat3::IDENTITY
+        Mat3A::IDENTITY
     }
 
     /// `true` when the world matrix mirrors (negative determinant): triangle winding flips.
