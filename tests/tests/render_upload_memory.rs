@@ -14,10 +14,9 @@ use engine::transform::Transform;
 use engine_tests::{camera_at, gpu, memory_test_setup, quad, resident_bytes};
 use glam::Vec3;
 
-/// A 1024×1024 texture whose texels differ from texture to texture (nothing a driver could
+/// A `side`×`side` texture whose texels differ from texture to texture (nothing a driver could
 /// share or leave untouched), with its mip chain.
-fn noise_texture(seed: u32) -> Result<TextureData> {
-    let side = 1024u32;
+fn noise_texture(side: u32, seed: u32) -> Result<TextureData> {
     let mut state = seed.wrapping_mul(0x9E37_79B9) | 1;
     let mut data = Vec::with_capacity((side * side * 4) as usize);
     for _ in 0..side * side {
@@ -26,7 +25,7 @@ fn noise_texture(seed: u32) -> Result<TextureData> {
         state ^= state << 5;
         data.extend_from_slice(&state.to_le_bytes());
     }
-    TextureData::from_rgba8(side, side, data, ColorSpace::Srgb).context("1024x1024 texture")
+    TextureData::from_rgba8(side, side, data, ColorSpace::Srgb).context("noise texture")
 }
 
 #[test]
@@ -59,7 +58,7 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
     // the same frame, as a scene's are.
     let count = 12;
     for i in 0..count {
-        let texture = noise_texture(i + 1)?;
+        let texture = noise_texture(1024, i + 1)?;
         let handle = app
             .world_mut()
             .resource_mut::<Assets<TextureData>>()
@@ -109,8 +108,8 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
         gpu_bytes as f64 / 1e6
     );
 
-    // A terrain as the default scene has one: 1025² heights and two 1024² maps (15.4 MB on
-    // the GPU), uploaded in one frame, costs about its GPU bytes too. A small terrain is drawn
+    // A terrain: 1025² heights and two 2048² maps (49 MB on the GPU), uploaded in one frame,
+    // costs about its GPU bytes too. A small terrain is drawn
     // first, so the terrain pipeline exists before the measurement starts.
     let field = |side: u32| {
         TerrainData::from_fn(side, 4096.0, 600.0, |x, z| {
@@ -134,8 +133,8 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
     // them), its maps' CPU texels are released after upload.
     let start = resident_bytes().context("/proc/self/statm")?;
     let mut terrain = field(1025).context("1025² field")?;
-    terrain.color = Some(noise_texture(100)?);
-    terrain.normal = Some(noise_texture(101)?);
+    terrain.color = Some(noise_texture(2048, 100)?);
+    terrain.normal = Some(noise_texture(2048, 101)?);
     app.world_mut()
         .resource_mut::<Assets<TerrainData>>()
         .replace(handle, terrain);
@@ -145,20 +144,26 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
     }
     let end = resident_bytes().context("/proc/self/statm")?;
     let terrain_bytes = renderer.gpu_assets().terrain_bytes;
+    // The heights stay on the CPU for the height query: 1025² f32.
+    let heights = 1025u64 * 1025 * 4;
     let growth = end.saturating_sub(start);
-    let ratio = growth as f64 / terrain_bytes as f64;
+    let ratio = growth.saturating_sub(heights) as f64 / terrain_bytes as f64;
     println!(
-        "terrain: resident memory grew by {:.1} MB for {:.1} MB on the GPU ({ratio:.2}x)",
+        "terrain: resident memory grew by {:.1} MB for {:.1} MB on the GPU and {:.1} MB of CPU \
+         heights ({ratio:.2}x the GPU bytes past the heights)",
         growth as f64 / 1e6,
-        terrain_bytes as f64 / 1e6
+        terrain_bytes as f64 / 1e6,
+        heights as f64 / 1e6
     );
     assert!(
-        terrain_bytes > 15_000_000,
+        terrain_bytes > 48_000_000,
         "the terrain is on the GPU: {terrain_bytes} bytes"
     );
+    // Staged in one go, the maps' staging memory stays resident beside them: about 2x.
     assert!(
         ratio <= 1.5,
-        "resident memory grew by {:.1} MB for a terrain of {:.1} MB ({ratio:.2}x, at most 1.5x)",
+        "resident memory grew by {:.1} MB for a terrain of {:.1} MB and its heights \
+         ({ratio:.2}x, at most 1.5x)",
         growth as f64 / 1e6,
         terrain_bytes as f64 / 1e6
     );

@@ -1053,15 +1053,8 @@ impl Renderer {
 /// GPU before uploading more; see [`flush_uploads`].
 const UPLOAD_FLUSH_BYTES: u64 = 4 << 20;
 
-/// Submits the uploads written so far and waits until the GPU has copied them, so wgpu frees
-/// their staging buffers before the next uploads allocate theirs. Without it every staging
-/// buffer of a frame's uploads stays alive until the frame is submitted, interleaved with the
-/// textures in the driver's memory blocks; the blocks outlive the staging buffers, so on a
-/// device whose memory is process memory (lavapipe) their pages stay resident, about doubling
-/// what a scene's textures cost. With it, the next texture reuses the freed staging range.
+/// Submits the uploads written so far and waits for them; see
+/// [`submit_and_wait`](super::texture::submit_and_wait).
 pub(crate) fn flush_uploads(ctx: &GpuContext) {
-    ctx.queue.submit(std::iter::empty());
-    if let Err(e) = ctx.device.poll(wgpu::PollType::wait_indefinitely()) {
-        log::warn!("waiting for uploads failed: {e}");
-    }
+    super::texture::submit_and_wait(&ctx.device, &ctx.queue);
 }

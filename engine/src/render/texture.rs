@@ -1,6 +1,22 @@
 //! Textures on the GPU.
 use crate::assets::{ColorSpace, TextureData};
 
+/// Staged texel bytes after which a texture upload submits what it wrote and waits before
+/// staging more.
+pub(crate) const UPLOAD_BAND_BYTES: usize = 4 << 20;
+
+/// Submits the uploads written so far and waits until the GPU has copied them, so wgpu frees
+/// their staging buffers before the next uploads allocate theirs. Staging buffers are
+/// sub-allocated beside the textures in the driver's memory blocks, which outlive them; on a
+/// device whose memory is process memory (lavapipe) their pages would stay resident, about
+/// doubling what textures cost. With it, the next upload reuses the freed staging range.
+pub(crate) fn submit_and_wait(device: &wgpu::Device, queue: &wgpu::Queue) {
+    queue.submit(std::iter::empty());
+    if let Err(e) = device.poll(wgpu::PollType::wait_indefinitely()) {
+        log::warn!("waiting for uploads failed: {e}");
+    }
+}
+
 /// A [`TextureData`] uploaded with its mip chain: sRGB colour as `Rgba8UnormSrgb` (decoded to
 /// linear when sampled), linear data as `Rgba8Unorm`.
 #[derive(Debug)]
@@ -16,6 +32,8 @@ pub struct GpuTexture {
 impl GpuTexture {
     /// Uploads every mip level whose data has the size it claims; a texture larger than the
     /// device allows is replaced by its first mip that fits (the assets limit sizes already).
+    /// A texture of more than [`UPLOAD_BAND_BYTES`] is written in bands with a submit and a
+    /// wait between them, so its staging memory stays that small.
     pub fn upload(
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -63,26 +81,49 @@ impl GpuTexture {
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
+        // Written in bands of at most `UPLOAD_BAND_BYTES`, each band's staging memory freed
+        // before the next is staged (see `submit_and_wait`): a large texture never has its
+        // whole size in staging buffers at once.
+        let mut staged = 0usize;
         for (level, mip) in mips.iter().take(count).enumerate() {
-            queue.write_texture(
-                wgpu::TexelCopyTextureInfo {
-                    texture: &texture,
-                    mip_level: level as u32,
-                    origin: wgpu::Origin3d::ZERO,
-                    aspect: wgpu::TextureAspect::All,
-                },
-                &mip.data,
-                wgpu::TexelCopyBufferLayout {
-                    offset: 0,
-                    bytes_per_row: Some(mip.width * 4),
-                    rows_per_image: Some(mip.height),
-                },
-                wgpu::Extent3d {
-                    width: mip.width,
-                    height: mip.height,
-                    depth_or_array_layers: 1,
-                },
-            );
+            let row = mip.width as usize * 4;
+            let band_rows = (UPLOAD_BAND_BYTES / row).max(1);
+            let mut y = 0usize;
+            while y < mip.height as usize {
+                let rows = band_rows.min(mip.height as usize - y);
+                if staged > 0 && staged + rows * row > UPLOAD_BAND_BYTES {
+                    submit_and_wait(device, queue);
+                    staged = 0;
+                }
+                let Some(band) = mip.data.get(y * row..(y + rows) * row) else {
+                    break;
+                };
+                queue.write_texture(
+                    wgpu::TexelCopyTextureInfo {
+                        texture: &texture,
+                        mip_level: level as u32,
+                        origin: wgpu::Origin3d {
+                            x: 0,
+                            y: y as u32,
+                            z: 0,
+                        },
+                        aspect: wgpu::TextureAspect::All,
+                    },
+                    band,
+                    wgpu::TexelCopyBufferLayout {
+                        offset: 0,
+                        bytes_per_row: Some(mip.width * 4),
+                        rows_per_image: Some(rows as u32),
+                    },
+                    wgpu::Extent3d {
+                        width: mip.width,
+                        height: rows as u32,
+                        depth_or_array_layers: 1,
+                    },
+                );
+                staged += rows * row;
+                y += rows;
+            }
         }
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             label: Some(label),
