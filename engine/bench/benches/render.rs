@@ -39,16 +39,10 @@ fn scene() -> (World, Schedule, Vec<GlobalTransform>) {
     let mut assets = Assets::<MeshData>::default();
     let meshes: Vec<_> = (0..MESHES)
         .map(|_| {
-            assets.add(MeshData {
-                vertices: vec![],
-                indices: vec![],
-                bounds: Aabb {
-                    min: [-0.5; 3],
-                    max: [0.5; 3],
-                },
-                submeshes: vec![],
-                material_names: vec![],
-            })
+            assets.add(MeshData::bounds_only(Aabb {
+                min: [-0.5; 3],
+                max: [0.5; 3],
+            }))
         })
         .collect();
     let materials: Vec<_> = (0..MATERIALS)

@@ -85,6 +85,18 @@ pub struct MeshData {
 }
 
 impl MeshData {
+    /// A mesh with bounds and no vertices: what culling and batching read, for benchmarks and
+    /// tests of them (a renderer draws nothing for it).
+    pub fn bounds_only(bounds: Aabb) -> Self {
+        Self {
+            vertices: Vec::new(),
+            indices: Vec::new(),
+            bounds,
+            submeshes: Vec::new(),
+            material_names: Vec::new(),
+        }
+    }
+
     /// Number of triangles.
     pub fn triangle_count(&self) -> usize {
         self.indices.len() / 3

@@ -802,28 +802,37 @@ pub(crate) fn share_out<T: Send>(pool: &TaskPool, items: Vec<T>, work: impl Fn(T
 }
 
 #[cfg(test)]
-mod tests {
+pub(super) mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use crate::assets::Assets;
     use crate::transform::Transform;
 
-    fn mesh_handles(n: usize) -> Vec<Handle<MeshData>> {
+    /// `n` meshes with empty bounds.
+    pub(in crate::render) fn mesh_handles(n: usize) -> Vec<Handle<MeshData>> {
         let mut assets = Assets::<MeshData>::default();
         (0..n)
             .map(|_| {
-                assets.add(MeshData {
-                    vertices: vec![],
-                    indices: vec![],
-                    bounds: crate::assets::Aabb {
-                        min: [0.0; 3],
-                        max: [0.0; 3],
-                    },
-                    submeshes: vec![],
-                    material_names: vec![],
-                })
+                assets.add(MeshData::bounds_only(crate::assets::Aabb {
+                    min: [0.0; 3],
+                    max: [0.0; 3],
+                }))
             })
             .collect()
+    }
+
+    /// A default camera at the origin looking along +Z.
+    fn spawn_camera_at_origin(world: &mut World) {
+        let camera = crate::camera::Camera::default();
+        let clip_from_view = camera.clip_from_view();
+        world.spawn((
+            camera,
+            CameraView {
+                clip_from_view,
+                clip_from_world: clip_from_view,
+                ..CameraView::default()
+            },
+        ));
     }
 
     fn run(world: &mut World) {
@@ -836,27 +845,12 @@ mod tests {
     fn entities_outside_the_view_are_culled_but_never_the_cockpit_layer() {
         let mut world = World::new();
         let mut assets = Assets::<MeshData>::default();
-        let cube = assets.add(MeshData {
-            vertices: vec![],
-            indices: vec![],
-            bounds: Aabb {
-                min: [-0.5; 3],
-                max: [0.5; 3],
-            },
-            submeshes: vec![],
-            material_names: vec![],
-        });
+        let cube = assets.add(MeshData::bounds_only(Aabb {
+            min: [-0.5; 3],
+            max: [0.5; 3],
+        }));
         world.insert_resource(assets);
-        let camera = crate::camera::Camera::default();
-        let clip_from_view = camera.clip_from_view();
-        world.spawn((
-            camera,
-            CameraView {
-                clip_from_view,
-                clip_from_world: clip_from_view,
-                ..CameraView::default()
-            },
-        ));
+        spawn_camera_at_origin(&mut world);
         let at = |x: f32, y: f32, z: f32| GlobalTransform::from(Transform::from_xyz(x, y, z));
         let material = Material::default();
         world.spawn((Mesh::new(cube), material, at(0.0, 0.0, 10.0))); // ahead
@@ -993,31 +987,16 @@ mod tests {
         let mut world = World::new();
         let mut assets = Assets::<MeshData>::default();
         let cube = |assets: &mut Assets<MeshData>| {
-            assets.add(MeshData {
-                vertices: vec![],
-                indices: vec![],
-                bounds: Aabb {
-                    min: [-0.5; 3],
-                    max: [0.5; 3],
-                },
-                submeshes: vec![],
-                material_names: vec![],
-            })
+            assets.add(MeshData::bounds_only(Aabb {
+                min: [-0.5; 3],
+                max: [0.5; 3],
+            }))
         };
         let meshes = [cube(&mut assets), cube(&mut assets), cube(&mut assets)];
         let gone = cube(&mut assets);
         assets.remove(gone); // no bounds: never culled
         world.insert_resource(assets);
-        let camera = crate::camera::Camera::default();
-        let clip_from_view = camera.clip_from_view();
-        world.spawn((
-            camera,
-            CameraView {
-                clip_from_view,
-                clip_from_world: clip_from_view,
-                ..CameraView::default()
-            },
-        ));
+        spawn_camera_at_origin(&mut world);
         let materials = [0.2, 0.5, 0.8].map(|c_d| Material {
             c_d,
             ..Material::default()

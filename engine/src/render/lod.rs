@@ -161,27 +161,10 @@ pub fn select_mesh_lods(
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::assets::Assets;
     use crate::transform::Transform;
     use glam::Vec3;
 
-    fn handles(n: usize) -> Vec<Handle<MeshData>> {
-        let mut assets = Assets::<MeshData>::default();
-        (0..n)
-            .map(|_| {
-                assets.add(MeshData {
-                    vertices: vec![],
-                    indices: vec![],
-                    bounds: crate::assets::Aabb {
-                        min: [0.0; 3],
-                        max: [0.0; 3],
-                    },
-                    submeshes: vec![],
-                    material_names: vec![],
-                })
-            })
-            .collect()
-    }
+    use super::super::batch::tests::mesh_handles as handles;
 
     fn lods(h: &[Handle<MeshData>]) -> MeshLods {
         MeshLods::new(
