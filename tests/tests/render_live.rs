@@ -7,8 +7,8 @@ use anyhow::{Context as _, Result};
 use engine::app::App;
 use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
 use engine::render::{
-    AmbientLight, DirectionalLight, GpuAssetStats, GpuContext, Material, Mesh, OffscreenTarget,
-    Renderer, RendererConfig, RetainCpuData, capture_app_frame,
+    AmbientLight, DirectionalLight, GpuAssetStats, GpuContext, Material, Mesh, MeshLod, MeshLods,
+    OffscreenTarget, Renderer, RendererConfig, RetainCpuData, capture_app_frame,
 };
 use engine::transform::Transform;
 use engine_tests::{app, camera_at, cube, gpu, quad};
@@ -216,6 +216,51 @@ fn replaced_mesh_and_texture_show_the_next_frame_without_growing_the_counts() ->
         "replacing a mesh grows nothing: {after:?} vs {counts:?}"
     );
     assert!(after.mesh_bytes <= counts.mesh_bytes, "{after:?}");
+    assert_eq!(ctx.uncaptured_error_count(), 0, "no validation errors");
+    Ok(())
+}
+
+#[test]
+fn every_level_of_detail_of_a_drawn_entity_stays_on_the_gpu() -> Result<()> {
+    let Some(ctx) = gpu("lods_stay") else {
+        return Ok(());
+    };
+    let mut r = renderer(&ctx);
+    let (mut app, entities) = hundred_entities();
+    // Keep CPU copies, so a GPU copy nothing uses could be freed.
+    app.insert_resource(RetainCpuData {
+        all: true,
+        ..Default::default()
+    });
+    capture_app_frame(&mut r, &mut app, W, H)?;
+    assert_eq!(r.gpu_assets().meshes, 2);
+    let mesh = |app: &App, e| app.world().get::<Mesh>(e).map(|m| m.mesh);
+    let (near, far) = (
+        mesh(&app, entities[0]).context("mesh 0")?,
+        mesh(&app, entities[1]).context("mesh 1")?,
+    );
+    for e in &entities[1..] {
+        app.world_mut().despawn(*e);
+    }
+    // The one entity left draws its near mesh; its far level is not drawn this frame.
+    let lods = MeshLods::new(
+        near,
+        vec![MeshLod {
+            mesh: far,
+            distance: 1e9,
+        }],
+    )?;
+    app.world_mut().entity_mut(entities[0]).insert(lods);
+    capture_app_frame(&mut r, &mut app, W, H)?;
+    r.free_unused(app.world_mut());
+    assert_eq!(
+        r.gpu_assets().meshes,
+        2,
+        "the level the entity may switch to next frame stays"
+    );
+    app.world_mut().entity_mut(entities[0]).remove::<MeshLods>();
+    r.free_unused(app.world_mut());
+    assert_eq!(r.gpu_assets().meshes, 1, "without levels it is unused");
     assert_eq!(ctx.uncaptured_error_count(), 0, "no validation errors");
     Ok(())
 }

@@ -975,6 +975,12 @@ impl Renderer {
                 used_textures.insert(t);
             }
         }
+        // Every level of an entity's detail is in use: it may be drawn again next frame.
+        let mut lods = world.query::<&super::MeshLods>();
+        for lods in lods.iter(world) {
+            used_meshes.insert(lods.base());
+            used_meshes.extend(lods.levels().iter().map(|l| l.mesh));
+        }
         let mut sprites = world.query::<&crate::sprite::Sprite>();
         used_textures.extend(sprites.iter(world).filter_map(|s| s.texture));
         let mut emitters = world.query::<&crate::particles::ParticleEmitter>();
