@@ -366,19 +366,18 @@ impl Loader<'_> {
         line_of(self.text, needle)
     }
 
-    /// The line of `file`, quoted, in the `mesh_lods` field (from its key on), or the key's.
-    fn lods_line(&self, file: &str) -> usize {
-        let start = line_of(self.text, "mesh_lods");
+    /// The line of `file`, quoted, at or after line `from` (1-based), or `from`.
+    fn line_from(&self, from: usize, file: &str) -> usize {
         let quoted = format!("\"{file}\"");
         self.text
             .lines()
             .enumerate()
-            .skip(start.saturating_sub(1))
+            .skip(from.saturating_sub(1))
             .find(|(_, line)| {
                 let code = line.find("//").map_or(*line, |at| &line[..at]);
                 code.contains(&quoted)
             })
-            .map_or(start, |(i, _)| i + 1)
+            .map_or(from, |(i, _)| i + 1)
     }
 
     /// Loads every mesh of the `mesh_lods` field and checks its levels.
@@ -387,10 +386,15 @@ impl Loader<'_> {
         descs: &[MeshLodsDesc],
     ) -> Result<HashMap<Handle<MeshData>, MeshLods>, SceneError> {
         let mut lods = HashMap::new();
+        // Each entry is looked for after the previous one, and its levels after its mesh, so
+        // an error points at this entry even when a file is named elsewhere too.
+        let mut cursor = line_of(self.text, "mesh_lods");
         for desc in descs {
+            let entry = self.line_from(cursor, &desc.mesh);
+            cursor = entry + 1;
             let invalid = |this: &Self, file: &str, message: String| SceneError::Invalid {
                 path: this.scene_path.to_path_buf(),
-                line: this.lods_line(file),
+                line: this.line_from(entry, file),
                 message: format!("mesh_lods of `{}`: {message}", desc.mesh),
             };
             let load = |this: &mut Self, file: &str| {
@@ -398,30 +402,44 @@ impl Loader<'_> {
                 load_model(this.world, &path, &mut this.warnings).map_err(|source| {
                     SceneError::Mesh {
                         path: this.scene_path.to_path_buf(),
-                        line: this.lods_line(file),
+                        line: this.line_from(entry, file),
                         entity: format!("mesh_lods of {}", desc.mesh),
                         source: Box::new(source),
                     }
                 })
             };
             let (base, _) = load(self, &desc.mesh)?;
-            let submeshes = |this: &Self, h| {
+            // The material name of each submesh, in order: what a level must repeat.
+            let materials = |this: &Self, h| {
                 this.world
                     .resource::<Assets<MeshData>>()
                     .get(h)
-                    .map_or(0, |m: &MeshData| m.submeshes.len())
+                    .map(|m: &MeshData| {
+                        m.submeshes
+                            .iter()
+                            .map(|s| {
+                                m.material_names
+                                    .get(s.material)
+                                    .cloned()
+                                    .unwrap_or_default()
+                            })
+                            .collect::<Vec<_>>()
+                    })
+                    .unwrap_or_default()
             };
+            let want = materials(self, base);
             let mut levels = Vec::with_capacity(desc.levels.len());
             for (file, distance) in &desc.levels {
                 let (mesh, _) = load(self, file)?;
-                let (want, got) = (submeshes(self, base), submeshes(self, mesh));
+                let got = materials(self, mesh);
                 if want != got {
                     return Err(invalid(
                         self,
                         file,
                         format!(
-                            "level `{file}` has {got} material(s), the mesh has {want}; a level \
-                             is drawn with the mesh's materials"
+                            "level `{file}` has the materials {got:?}, the mesh {want:?}; a level \
+                             is drawn with the mesh's materials, so it needs the same ones in \
+                             the same order"
                         ),
                     ));
                 }
@@ -1049,10 +1067,14 @@ mod tests {
         let dir = std::env::temp_dir().join(format!("scene-lods-{}", std::process::id()));
         std::fs::create_dir_all(&dir).ok();
         let path = |f: &str| scenes().join(f).to_string_lossy().into_owned();
-        let (a, b, c) = (
+        let (a, b) = (
             path("../asteroids/asteroid_a.obj"),
             path("../asteroids/asteroid_b.obj"),
-            path("../asteroids/asteroid_c.obj"),
+        );
+        // asteroid_a's own coarser meshes: the same material.
+        let (l1, l2) = (
+            path("../asteroids/asteroid_a_lod1.obj"),
+            path("../asteroids/asteroid_a_lod2.obj"),
         );
         // Two materials (no MTL: the importer's defaults), for the mismatch case.
         let two = dir.join("two.obj");
@@ -1073,7 +1095,7 @@ mod tests {
         std::fs::write(
             &file,
             scene(&format!(
-                "(mesh: \"{a}\", levels: [(\"{b}\", 150), (\"{c}\", 500)]),"
+                "(mesh: \"{a}\", levels: [(\"{l1}\", 150), (\"{l2}\", 500)]),"
             )),
         )
         .ok();
@@ -1081,7 +1103,7 @@ mod tests {
         load_scene(&mut w, &file).unwrap();
         let cache = w.resource::<ModelCache>();
         let handle = |p: &str| cache.mesh(Path::new(p)).unwrap();
-        let (ha, hb, hc) = (handle(&a), handle(&b), handle(&c));
+        let (ha, hb, hc) = (handle(&a), handle(&l1), handle(&l2));
         let mut q = w.query::<(&Mesh, Option<&MeshLods>)>();
         let drawn: Vec<_> = q.iter(&w).map(|(m, l)| (m.mesh, l.cloned())).collect();
         let with = drawn.iter().filter(|(m, _)| *m == ha).count();
@@ -1101,19 +1123,33 @@ mod tests {
         }
         let cases = [
             (
-                format!("(mesh: \"{a}\", levels: [\n(\"{b}\", 500), (\"{c}\", 150)]),"),
+                format!("(mesh: \"{a}\", levels: [\n(\"{l1}\", 500), (\"{l2}\", 150)]),"),
                 ":9: mesh_lods of",
                 "level 2: distance 150 must be beyond the previous level's (500)",
             ),
             (
-                format!("(mesh: \"{a}\", levels: [\n(\"{b}\", 0)]),"),
+                format!("(mesh: \"{a}\", levels: [\n(\"{l1}\", 0)]),"),
                 ":9: mesh_lods of",
                 "level 1: distance 0 must be a finite number above 0",
             ),
             (
                 format!("(mesh: \"{a}\", levels: [\n(\"{two}\", 100)]),"),
                 ":9: mesh_lods of",
-                "has 2 material(s), the mesh has 1; a level is drawn with the mesh's materials",
+                "so it needs the same ones in the same order",
+            ),
+            (
+                // One material, but another one: asteroid_b's.
+                format!("(mesh: \"{a}\", levels: [\n(\"{b}\", 100)]),"),
+                ":9: mesh_lods of",
+                "has the materials [\"asteroid_b\"], the mesh [\"asteroid_a\"]",
+            ),
+            (
+                // Listed twice: the error is on the second entry.
+                format!(
+                    "(mesh: \"{a}\", levels: [(\"{l1}\", 100)]),\n(mesh: \"{a}\", levels: [(\"{l1}\", 100)]),"
+                ),
+                ":9: mesh_lods of",
+                "listed twice",
             ),
             (
                 format!("(mesh: \"{a}\", levels: [\n(\"{a}.missing.obj\", 100)]),"),
