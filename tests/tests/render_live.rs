@@ -220,20 +220,29 @@ fn replaced_mesh_and_texture_show_the_next_frame_without_growing_the_counts() ->
     Ok(())
 }
 
-#[test]
-fn every_level_of_detail_of_a_drawn_entity_stays_on_the_gpu() -> Result<()> {
-    let Some(ctx) = gpu("lods_stay") else {
-        return Ok(());
-    };
-    let mut r = renderer(&ctx);
+/// A renderer that drew [`hundred_entities`] once, with every CPU copy kept
+/// ([`RetainCpuData::all`]), so GPU copies nothing uses can be freed (they can be uploaded
+/// again).
+fn hundred_entities_drawn_keeping_cpu_copies(
+    ctx: &GpuContext,
+) -> Result<(Renderer, App, Vec<bevy_ecs::entity::Entity>)> {
+    let mut r = renderer(ctx);
     let (mut app, entities) = hundred_entities();
-    // Keep CPU copies, so a GPU copy nothing uses could be freed.
     app.insert_resource(RetainCpuData {
         all: true,
         ..Default::default()
     });
     capture_app_frame(&mut r, &mut app, W, H)?;
-    assert_eq!(r.gpu_assets().meshes, 2);
+    assert_eq!(r.gpu_assets().meshes, 2, "both meshes are drawn");
+    Ok((r, app, entities))
+}
+
+#[test]
+fn every_level_of_detail_of_a_drawn_entity_stays_on_the_gpu() -> Result<()> {
+    let Some(ctx) = gpu("lods_stay") else {
+        return Ok(());
+    };
+    let (mut r, mut app, entities) = hundred_entities_drawn_keeping_cpu_copies(&ctx)?;
     let mesh = |app: &App, e| app.world().get::<Mesh>(e).map(|m| m.mesh);
     let (near, far) = (
         mesh(&app, entities[0]).context("mesh 0")?,
@@ -270,15 +279,7 @@ fn unused_and_removed_assets_are_freed() -> Result<()> {
     let Some(ctx) = gpu("free_unused") else {
         return Ok(());
     };
-    let mut r = renderer(&ctx);
-    let (mut app, entities) = hundred_entities();
-    // Keep CPU copies, so unused GPU copies can be freed (they can be uploaded again).
-    app.insert_resource(RetainCpuData {
-        all: true,
-        ..Default::default()
-    });
-    capture_app_frame(&mut r, &mut app, W, H)?;
-    assert_eq!(r.gpu_assets().meshes, 2);
+    let (mut r, mut app, entities) = hundred_entities_drawn_keeping_cpu_copies(&ctx)?;
     assert_eq!(r.gpu_assets().textures, 3);
     // Only the entities with mesh 0 and texture 0 stay (i % 6 == 0).
     for (i, e) in entities.iter().enumerate() {
