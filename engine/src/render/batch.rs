@@ -380,13 +380,7 @@ impl Frustum {
     pub fn intersects_sphere(&self, local: BoundingSphere, global: &GlobalTransform) -> bool {
         let affine = global.affine();
         let centre = affine.transform_point3a(local.centre);
-        let m = affine.matrix3;
-        let scale_squared = m
-            .x_axis
-            .length_squared()
-            .max(m.y_axis.length_squared())
-            .max(m.z_axis.length_squared());
-        let radius = local.radius * scale_squared.sqrt();
+        let radius = local.radius * global.max_scale();
         if !(radius.is_finite() && centre.is_finite()) {
             return true;
         }

@@ -135,15 +135,8 @@ pub fn select_mesh_lods(
         return;
     };
     for (global, lods, mut mesh) in &mut drawables {
-        let affine = global.affine();
-        let m = affine.matrix3;
-        let scale = m
-            .x_axis
-            .length_squared()
-            .max(m.y_axis.length_squared())
-            .max(m.z_axis.length_squared())
-            .sqrt();
-        let distance = glam::Vec3::from(affine.translation).distance(eye);
+        let scale = global.max_scale();
+        let distance = glam::Vec3::from(global.affine().translation).distance(eye);
         // A zero or broken scale draws the finest mesh.
         let scaled = if scale > 0.0 && scale.is_finite() {
             distance / scale

@@ -25,7 +25,7 @@ use super::resources::{
     AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, GpuAssetStats,
     RetainCpuData, ShaderStatus,
 };
-use super::texture::GpuTexture;
+use super::texture::{GpuTexture, UPLOAD_FLUSH_BYTES, submit_and_wait};
 use crate::assets::{Assets, Handle, MeshData, TextureData};
 use crate::hud::Hud;
 use crate::sprite::SpriteBatches;
@@ -781,8 +781,8 @@ impl Renderer {
                     data.release_cpu_data();
                 }
                 staged += gpu.as_ref().map_or(0, |g| g.bytes);
-                if staged >= UPLOAD_FLUSH_BYTES {
-                    flush_uploads(&self.ctx);
+                if staged >= UPLOAD_FLUSH_BYTES as u64 {
+                    submit_and_wait(&self.ctx.device, &self.ctx.queue);
                     staged = 0;
                 }
                 // Replaces (and so frees) the copy of an older generation.
@@ -824,8 +824,8 @@ impl Renderer {
                     data.release_cpu_data();
                 }
                 staged += gpu.bytes;
-                if staged >= UPLOAD_FLUSH_BYTES {
-                    flush_uploads(&self.ctx);
+                if staged >= UPLOAD_FLUSH_BYTES as u64 {
+                    submit_and_wait(&self.ctx.device, &self.ctx.queue);
                     staged = 0;
                 }
                 let replaced = self
@@ -1053,14 +1053,4 @@ impl Renderer {
         let msaa = (samples > 1).then(|| make("msaa colour", target.format));
         self.targets = Some(FrameTargets { key, depth, msaa });
     }
-}
-
-/// Staged upload bytes after which the renderer submits what it has written and waits for the
-/// GPU before uploading more; see [`flush_uploads`].
-const UPLOAD_FLUSH_BYTES: u64 = 4 << 20;
-
-/// Submits the uploads written so far and waits for them; see
-/// [`submit_and_wait`](super::texture::submit_and_wait).
-pub(crate) fn flush_uploads(ctx: &GpuContext) {
-    super::texture::submit_and_wait(&ctx.device, &ctx.queue);
 }

@@ -1,9 +1,10 @@
 //! Textures on the GPU.
 use crate::assets::{ColorSpace, TextureData};
 
-/// Staged texel bytes after which a texture upload submits what it wrote and waits before
-/// staging more.
-pub(crate) const UPLOAD_BAND_BYTES: usize = 4 << 20;
+/// Staged upload bytes after which uploads submit what they wrote and wait (see
+/// [`submit_and_wait`]) before staging more: within a texture (written in bands of this
+/// size) and across a frame's meshes and textures (the renderer).
+pub(crate) const UPLOAD_FLUSH_BYTES: usize = 4 << 20;
 
 /// Submits the uploads written so far and waits until the GPU has copied them, so wgpu frees
 /// their staging buffers before the next uploads allocate theirs. Staging buffers are
@@ -32,7 +33,7 @@ pub struct GpuTexture {
 impl GpuTexture {
     /// Uploads every mip level whose data has the size it claims; a texture larger than the
     /// device allows is replaced by its first mip that fits (the assets limit sizes already).
-    /// A texture of more than [`UPLOAD_BAND_BYTES`] is written in bands with a submit and a
+    /// A texture of more than [`UPLOAD_FLUSH_BYTES`] is written in bands with a submit and a
     /// wait between them, so its staging memory stays that small.
     pub fn upload(
         device: &wgpu::Device,
@@ -81,17 +82,17 @@ impl GpuTexture {
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        // Written in bands of at most `UPLOAD_BAND_BYTES`, each band's staging memory freed
+        // Written in bands of at most `UPLOAD_FLUSH_BYTES`, each band's staging memory freed
         // before the next is staged (see `submit_and_wait`): a large texture never has its
         // whole size in staging buffers at once.
         let mut staged = 0usize;
         for (level, mip) in mips.iter().take(count).enumerate() {
             let row = mip.width as usize * 4;
-            let band_rows = (UPLOAD_BAND_BYTES / row).max(1);
+            let band_rows = (UPLOAD_FLUSH_BYTES / row).max(1);
             let mut y = 0usize;
             while y < mip.height as usize {
                 let rows = band_rows.min(mip.height as usize - y);
-                if staged > 0 && staged + rows * row > UPLOAD_BAND_BYTES {
+                if staged > 0 && staged + rows * row > UPLOAD_FLUSH_BYTES {
                     submit_and_wait(device, queue);
                     staged = 0;
                 }

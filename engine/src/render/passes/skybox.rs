@@ -13,9 +13,9 @@
 //! are released after the upload (the GPU copy is the only one the renderer needs).
 use super::super::context::GpuContext;
 use super::super::pipeline::create_module;
-use super::super::renderer::flush_uploads;
 use super::super::resources::ShaderError;
 use super::super::skybox::Skybox;
+use super::super::texture::submit_and_wait;
 use crate::assets::{Assets, CubemapData, Handle};
 use crate::camera::CameraView;
 use crate::render::pipeline::{PipelineSpec, create_render_pipeline_checked};
@@ -348,7 +348,7 @@ impl SkyboxPass {
                 bytes += mip.data.len() as u64;
             }
             // One face's staging memory is freed before the next face's is allocated.
-            flush_uploads(ctx);
+            submit_and_wait(&ctx.device, &ctx.queue);
         }
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             label: Some(&format!("{label} cube view")),

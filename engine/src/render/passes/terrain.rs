@@ -18,9 +18,8 @@
 use super::super::context::GpuContext;
 use super::super::grow_buffer::GrowBuffer;
 use super::super::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
-use super::super::renderer::flush_uploads;
 use super::super::resources::ShaderError;
-use super::super::texture::GpuTexture;
+use super::super::texture::{GpuTexture, submit_and_wait};
 use crate::assets::{Assets, Handle};
 use crate::camera::CameraView;
 use crate::terrain::lod::{self, FULL, LodTree, Patch};
@@ -478,7 +477,7 @@ impl TerrainPass {
             extent,
         );
         // Each map's staging memory is freed before the next one's is allocated.
-        flush_uploads(ctx);
+        submit_and_wait(&ctx.device, &ctx.queue);
         let map = |map: &Option<crate::assets::TextureData>,
                    fallback: [u8; 4],
                    srgb: bool,
@@ -500,9 +499,9 @@ impl TerrainPass {
             }
         };
         let color = map(&data.color, [255; 4], true, "colour");
-        flush_uploads(ctx);
+        submit_and_wait(&ctx.device, &ctx.queue);
         let normal = map(&data.normal, [128, 255, 128, 255], false, "normal");
-        flush_uploads(ctx);
+        submit_and_wait(&ctx.device, &ctx.queue);
         // The maps live on the GPU only from now on; heights stay for the height query.
         for m in [&mut data.color, &mut data.normal].into_iter().flatten() {
             m.release_cpu_data();

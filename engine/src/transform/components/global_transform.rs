@@ -126,6 +126,18 @@ impl GlobalTransform {
         Mat3A::IDENTITY
     }
 
+    /// The length of the longest of the three axes: how much the world matrix scales a
+    /// sphere's radius at most (bounds for culling, distances for level of detail).
+    #[inline]
+    pub fn max_scale(&self) -> f32 {
+        let m = self.0.matrix3;
+        m.x_axis
+            .length_squared()
+            .max(m.y_axis.length_squared())
+            .max(m.z_axis.length_squared())
+            .sqrt()
+    }
+
     /// `true` when the world matrix mirrors (negative determinant): triangle winding flips.
     pub fn is_mirrored(&self) -> bool {
         self.0.matrix3.determinant() < 0.0
