@@ -18,6 +18,101 @@ pub(crate) fn submit_and_wait(device: &wgpu::Device, queue: &wgpu::Queue) {
     }
 }
 
+/// Writes texture levels in bands of whole rows, so that no more than
+/// [`UPLOAD_FLUSH_BYTES`] are staged at once: before a band would take the staged bytes past
+/// it, what was written so far is submitted and waited for ([`submit_and_wait`]). Shared by
+/// every texture upload (colour maps, terrain heights, skybox faces), so a large texture of
+/// any format costs its band, not its size, in staging memory. A level smaller than one band
+/// is one write; levels and layers written in a row share the budget.
+pub(crate) struct BandedUpload<'a> {
+    device: &'a wgpu::Device,
+    queue: &'a wgpu::Queue,
+    /// Bytes staged since the last flush.
+    staged: usize,
+    /// Flushes so far.
+    flushes: u32,
+}
+
+impl<'a> BandedUpload<'a> {
+    /// A writer with nothing staged.
+    pub(crate) fn new(device: &'a wgpu::Device, queue: &'a wgpu::Queue) -> Self {
+        Self {
+            device,
+            queue,
+            staged: 0,
+            flushes: 0,
+        }
+    }
+
+    /// Writes one level of one layer: `data` holds `height` rows of `width` texels of
+    /// `bytes_per_texel` each, tightly packed. Returns the bytes written: fewer than asked
+    /// (the rows that fit) when `data` is shorter than the level.
+    #[allow(clippy::too_many_arguments)]
+    pub(crate) fn write(
+        &mut self,
+        texture: &wgpu::Texture,
+        mip_level: u32,
+        layer: u32,
+        width: u32,
+        height: u32,
+        bytes_per_texel: u32,
+        data: &[u8],
+    ) -> usize {
+        let row = width as usize * bytes_per_texel as usize;
+        if row == 0 {
+            return 0;
+        }
+        let height = (height as usize).min(data.len() / row);
+        let band_rows = (UPLOAD_FLUSH_BYTES / row).max(1);
+        let mut y = 0usize;
+        while y < height {
+            let rows = band_rows.min(height - y);
+            if self.staged > 0 && self.staged + rows * row > UPLOAD_FLUSH_BYTES {
+                self.flush();
+            }
+            let Some(band) = data.get(y * row..(y + rows) * row) else {
+                break;
+            };
+            self.queue.write_texture(
+                wgpu::TexelCopyTextureInfo {
+                    texture,
+                    mip_level,
+                    origin: wgpu::Origin3d {
+                        x: 0,
+                        y: y as u32,
+                        z: layer,
+                    },
+                    aspect: wgpu::TextureAspect::All,
+                },
+                band,
+                wgpu::TexelCopyBufferLayout {
+                    offset: 0,
+                    bytes_per_row: Some(row as u32),
+                    rows_per_image: Some(rows as u32),
+                },
+                wgpu::Extent3d {
+                    width,
+                    height: rows as u32,
+                    depth_or_array_layers: 1,
+                },
+            );
+            self.staged += rows * row;
+            y += rows;
+        }
+        y * row
+    }
+
+    /// Submits and waits for what was staged, if anything: the next writes start from an
+    /// empty budget.
+    pub(crate) fn flush(&mut self) {
+        if self.staged > 0 {
+            submit_and_wait(self.device, self.queue);
+            self.staged = 0;
+            self.flushes += 1;
+        }
+    }
+}
+
 /// A [`TextureData`] uploaded with its mip chain: sRGB colour as `Rgba8UnormSrgb` (decoded to
 /// linear when sampled), linear data as `Rgba8Unorm`.
 #[derive(Debug)]
@@ -82,49 +177,19 @@ impl GpuTexture {
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        // Written in bands of at most `UPLOAD_FLUSH_BYTES`, each band's staging memory freed
-        // before the next is staged (see `submit_and_wait`): a large texture never has its
-        // whole size in staging buffers at once.
-        let mut staged = 0usize;
+        // Written in bands of at most `UPLOAD_FLUSH_BYTES` (see `BandedUpload`): a large
+        // texture never has its whole size in staging buffers at once.
+        let mut upload = BandedUpload::new(device, queue);
         for (level, mip) in mips.iter().take(count).enumerate() {
-            let row = mip.width as usize * 4;
-            let band_rows = (UPLOAD_FLUSH_BYTES / row).max(1);
-            let mut y = 0usize;
-            while y < mip.height as usize {
-                let rows = band_rows.min(mip.height as usize - y);
-                if staged > 0 && staged + rows * row > UPLOAD_FLUSH_BYTES {
-                    submit_and_wait(device, queue);
-                    staged = 0;
-                }
-                let Some(band) = mip.data.get(y * row..(y + rows) * row) else {
-                    break;
-                };
-                queue.write_texture(
-                    wgpu::TexelCopyTextureInfo {
-                        texture: &texture,
-                        mip_level: level as u32,
-                        origin: wgpu::Origin3d {
-                            x: 0,
-                            y: y as u32,
-                            z: 0,
-                        },
-                        aspect: wgpu::TextureAspect::All,
-                    },
-                    band,
-                    wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(mip.width * 4),
-                        rows_per_image: Some(rows as u32),
-                    },
-                    wgpu::Extent3d {
-                        width: mip.width,
-                        height: rows as u32,
-                        depth_or_array_layers: 1,
-                    },
-                );
-                staged += rows * row;
-                y += rows;
-            }
+            upload.write(
+                &texture,
+                level as u32,
+                0,
+                mip.width,
+                mip.height,
+                4,
+                &mip.data,
+            );
         }
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             label: Some(label),
@@ -153,5 +218,105 @@ impl GpuTexture {
             ColorSpace::Linear
         };
         Self::upload(device, queue, &data, label)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::render::GpuContext;
+
+    /// The headless context, or `None` after one skip line (a failure with
+    /// `ENGINE_REQUIRE_GPU=1`).
+    fn gpu(test: &str) -> Option<GpuContext> {
+        match GpuContext::headless_with_backends(wgpu::Backends::VULKAN) {
+            Ok(ctx) => Some(ctx),
+            Err(e) => {
+                let required = std::env::var("ENGINE_REQUIRE_GPU").is_ok_and(|v| v == "1");
+                assert!(!required, "ENGINE_REQUIRE_GPU=1 but {e}");
+                println!("SKIP {test}: {e}");
+                None
+            }
+        }
+    }
+
+    #[test]
+    fn a_level_larger_than_the_budget_arrives_whole_in_bands() {
+        let Some(ctx) = gpu("a_level_larger_than_the_budget_arrives_whole_in_bands") else {
+            return;
+        };
+        // 600 × 4000 four-byte texels (R32Float, as terrain heights): 9.6 MB, three bands.
+        let (width, height) = (600u32, 4000u32);
+        let values: Vec<f32> = (0..width * height).map(|i| i as f32).collect();
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("banded upload test"),
+            size: wgpu::Extent3d {
+                width,
+                height,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R32Float,
+            usage: wgpu::TextureUsages::COPY_DST | wgpu::TextureUsages::COPY_SRC,
+            view_formats: &[],
+        });
+        let mut upload = BandedUpload::new(&ctx.device, &ctx.queue);
+        let written = upload.write(
+            &texture,
+            0,
+            0,
+            width,
+            height,
+            4,
+            bytemuck::cast_slice(&values),
+        );
+        upload.flush();
+        assert_eq!(written, values.len() * 4);
+        // A flush before the second and the third band, and the last one.
+        assert_eq!(upload.flushes, 3);
+        let encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("banded upload test readback"),
+            });
+        let back = crate::render::capture::read_back_rgba8(&ctx, encoder, &texture, width, height)
+            .unwrap();
+        let back: &[f32] = bytemuck::cast_slice(&back);
+        let first_wrong = back.iter().zip(&values).position(|(a, b)| a != b);
+        assert_eq!(
+            first_wrong, None,
+            "texels differ from the first wrong one on"
+        );
+        assert_eq!(back.len(), values.len());
+    }
+
+    #[test]
+    fn a_short_level_writes_the_rows_it_has() {
+        let Some(ctx) = gpu("a_short_level_writes_the_rows_it_has") else {
+            return;
+        };
+        let texture = ctx.device.create_texture(&wgpu::TextureDescriptor {
+            label: Some("short upload test"),
+            size: wgpu::Extent3d {
+                width: 4,
+                height: 4,
+                depth_or_array_layers: 1,
+            },
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::Rgba8Unorm,
+            usage: wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        });
+        let mut upload = BandedUpload::new(&ctx.device, &ctx.queue);
+        // Two and a half rows of four texels: the two whole rows are written, nothing panics.
+        assert_eq!(upload.write(&texture, 0, 0, 4, 4, 4, &[7u8; 40]), 32);
+        assert_eq!(upload.write(&texture, 0, 0, 0, 4, 4, &[7u8; 40]), 0);
+        upload.flush();
+        assert_eq!(upload.flushes, 1);
     }
 }

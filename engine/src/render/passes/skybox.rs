@@ -15,7 +15,7 @@ use super::super::context::GpuContext;
 use super::super::pipeline::create_module;
 use super::super::resources::ShaderError;
 use super::super::skybox::Skybox;
-use super::super::texture::submit_and_wait;
+use super::super::texture::BandedUpload;
 use crate::assets::{Assets, CubemapData, Handle};
 use crate::camera::CameraView;
 use crate::render::pipeline::{PipelineSpec, create_render_pipeline_checked};
@@ -320,36 +320,22 @@ impl SkyboxPass {
             view_formats: &[],
         });
         let mut bytes = 0u64;
+        // In bands over all faces and levels, at most one band's staging memory at once.
+        let mut upload = BandedUpload::new(device, &ctx.queue);
         for (layer, face) in cube.faces.iter().enumerate() {
             for (level, mip) in face.mips.iter().take(levels).enumerate() {
-                ctx.queue.write_texture(
-                    wgpu::TexelCopyTextureInfo {
-                        texture: &texture,
-                        mip_level: level as u32,
-                        origin: wgpu::Origin3d {
-                            x: 0,
-                            y: 0,
-                            z: layer as u32,
-                        },
-                        aspect: wgpu::TextureAspect::All,
-                    },
+                bytes += upload.write(
+                    &texture,
+                    level as u32,
+                    layer as u32,
+                    mip.width,
+                    mip.height,
+                    4,
                     &mip.data,
-                    wgpu::TexelCopyBufferLayout {
-                        offset: 0,
-                        bytes_per_row: Some(mip.width * 4),
-                        rows_per_image: Some(mip.height),
-                    },
-                    wgpu::Extent3d {
-                        width: mip.width,
-                        height: mip.height,
-                        depth_or_array_layers: 1,
-                    },
-                );
-                bytes += mip.data.len() as u64;
+                ) as u64;
             }
-            // One face's staging memory is freed before the next face's is allocated.
-            submit_and_wait(&ctx.device, &ctx.queue);
         }
+        upload.flush();
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             label: Some(&format!("{label} cube view")),
             dimension: Some(wgpu::TextureViewDimension::Cube),

@@ -19,7 +19,7 @@ use super::super::context::GpuContext;
 use super::super::grow_buffer::GrowBuffer;
 use super::super::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
 use super::super::resources::ShaderError;
-use super::super::texture::{GpuTexture, submit_and_wait};
+use super::super::texture::{BandedUpload, GpuTexture, submit_and_wait};
 use crate::assets::{Assets, Handle};
 use crate::camera::CameraView;
 use crate::terrain::lod::{self, FULL, LodTree, Patch};
@@ -461,23 +461,18 @@ impl TerrainPass {
             usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
             view_formats: &[],
         });
-        ctx.queue.write_texture(
-            wgpu::TexelCopyTextureInfo {
-                texture: &heights,
-                mip_level: 0,
-                origin: wgpu::Origin3d::ZERO,
-                aspect: wgpu::TextureAspect::All,
-            },
+        // In bands, each map's staging memory freed before the next one's is allocated.
+        let mut upload = BandedUpload::new(device, &ctx.queue);
+        upload.write(
+            &heights,
+            0,
+            0,
+            data.side,
+            data.side,
+            4,
             bytemuck::cast_slice(&data.heights),
-            wgpu::TexelCopyBufferLayout {
-                offset: 0,
-                bytes_per_row: Some(data.side * 4),
-                rows_per_image: Some(data.side),
-            },
-            extent,
         );
-        // Each map's staging memory is freed before the next one's is allocated.
-        submit_and_wait(&ctx.device, &ctx.queue);
+        upload.flush();
         let map = |map: &Option<crate::assets::TextureData>,
                    fallback: [u8; 4],
                    srgb: bool,
