@@ -97,33 +97,17 @@ impl GlobalTransform {
             m.z_axis.cross(m.x_axis),
             m.x_axis.cross(m.y_axis),
         );
-        let det = Vec3::from(m.x_axis).dot(Vec3::from(cofactor.x_axis));
-        // |x|·|y|·|z| in f64, where the product of squares cannot overflow.
-        let scale = (f64::from(m.x_axis.length_squared())
-            * f64::from(m.y_axis.length_squared())
-            * f64::from(m.z_axis.length_squared()))
-        .sqrt();
-        if det.is_finite()
-            && scale.is_finite()
-            && f64::from(det.abs()) > 1e-12 * scale
-            && scale > 0.0
-        {
-            let n = cofactor * (1.0 / det);
-            if n.is_finite() {
-                return n;
-            }
+        let det = m.x_axis.dot(cofactor.x_axis);
+        // The usual case, in f32: with the product of the squared axis lengths between 1e-12
+        // and 1e12, `det² > 1e-24·|x|²|y|²|z|²` (the invertibility test of the f64 path,
+        // squared) can neither overflow nor underflow and the inverse is finite. NaN fails
+        // the range test and takes the other path.
+        let product =
+            m.x_axis.length_squared() * m.y_axis.length_squared() * m.z_axis.length_squared();
+        if (1e-12..=1e12).contains(&product) && det * det > 1e-24 * product {
+            return cofactor * (1.0 / det);
         }
-        let largest = cofactor
-            .to_cols_array()
-            .iter()
-            .fold(0.0f32, |acc, v| acc.max(v.abs()));
-        if largest.is_finite() && largest > 0.0 {
-            let n = cofactor * (1.0 / largest);
-            if n.is_finite() {
-                return n;
-            }
-        }
-        Mat3A::IDENTITY
+        normal_matrix_of_unusual(cofactor, det, m)
     }
 
     /// The length of the longest of the three axes: how much the world matrix scales a
@@ -142,6 +126,35 @@ impl GlobalTransform {
     pub fn is_mirrored(&self) -> bool {
         self.0.matrix3.determinant() < 0.0
     }
+}
+
+/// [`GlobalTransform::normal_matrix3a`] for very large, very small, singular or non-finite
+/// axes: the test in f64, then the fallbacks.
+#[cold]
+#[inline(never)]
+fn normal_matrix_of_unusual(cofactor: Mat3A, det: f32, m: glam::Mat3A) -> Mat3A {
+    // |x|·|y|·|z| in f64, where the product of squares cannot overflow.
+    let scale = (f64::from(m.x_axis.length_squared())
+        * f64::from(m.y_axis.length_squared())
+        * f64::from(m.z_axis.length_squared()))
+    .sqrt();
+    if det.is_finite() && scale.is_finite() && f64::from(det.abs()) > 1e-12 * scale && scale > 0.0 {
+        let n = cofactor * (1.0 / det);
+        if n.is_finite() {
+            return n;
+        }
+    }
+    let largest = cofactor
+        .to_cols_array()
+        .iter()
+        .fold(0.0f32, |acc, v| acc.max(v.abs()));
+    if largest.is_finite() && largest > 0.0 {
+        let n = cofactor * (1.0 / largest);
+        if n.is_finite() {
+            return n;
+        }
+    }
+    Mat3A::IDENTITY
 }
 
 #[cfg(test)]
@@ -164,6 +177,47 @@ mod tests {
             dot.abs() < 1e-5,
             "normal perpendicular after transform, dot = {dot}"
         );
+    }
+
+    #[test]
+    fn the_f32_path_gives_what_the_f64_path_gives() {
+        let mut taken = 0;
+        for i in 0..2000u32 {
+            let f = i as f32;
+            let scale = Vec3::new(
+                10f32.powf((f * 0.37).sin() * 3.5),
+                10f32.powf((f * 0.71).cos() * 3.5),
+                10f32.powf((f * 1.13).sin() * 3.5) * if i % 3 == 0 { -1.0 } else { 1.0 },
+            );
+            let g = GlobalTransform::from(
+                Transform::from_rotation(Quat::from_euler(
+                    glam::EulerRot::YXZ,
+                    f * 0.3,
+                    f * 0.7,
+                    f * 1.1,
+                ))
+                .with_scale(scale),
+            );
+            let m = g.affine().matrix3;
+            let cofactor = Mat3A::from_cols(
+                m.y_axis.cross(m.z_axis),
+                m.z_axis.cross(m.x_axis),
+                m.x_axis.cross(m.y_axis),
+            );
+            let det = m.x_axis.dot(cofactor.x_axis);
+            let product =
+                m.x_axis.length_squared() * m.y_axis.length_squared() * m.z_axis.length_squared();
+            if (1e-12..=1e12).contains(&product) {
+                taken += 1;
+            }
+            assert_eq!(
+                g.normal_matrix3a(),
+                normal_matrix_of_unusual(cofactor, det, m),
+                "scale {scale}"
+            );
+        }
+        // Both paths were exercised.
+        assert!(taken > 500 && taken < 2000, "{taken} took the f32 path");
     }
 
     #[test]
