@@ -109,20 +109,72 @@ impl MeshLods {
         &self.levels
     }
 
-    /// The mesh drawn at `distance` (already divided by the entity's scale).
+    /// The mesh drawn at `distance` (already divided by the entity's scale), for an entity
+    /// that draws none of the levels yet.
     #[inline]
     pub fn mesh_at(&self, distance: f32) -> Handle<MeshData> {
+        self.mesh_of(self.level_at(distance))
+    }
+
+    /// The mesh drawn at `distance` by an entity that draws `current` now: as
+    /// [`Self::mesh_at`], except that a level is kept until the distance is more than
+    /// [`LOD_HYSTERESIS`] past the switch (beyond `distance × (1 + h)` to go coarser, below
+    /// `distance × (1 − h)` to come back), so an entity hovering at a switch distance does
+    /// not flip between two meshes every frame. A `current` that is none of the levels
+    /// takes [`Self::mesh_at`].
+    #[inline]
+    pub fn mesh_from(&self, current: Handle<MeshData>, distance: f32) -> Handle<MeshData> {
+        let Some(level) = self.level_of(current) else {
+            return self.mesh_at(distance);
+        };
+        // Coarser only when past the widened switch; finer only when within the narrowed one.
+        let coarsest_kept = self.level_at(distance * (1.0 / (1.0 - LOD_HYSTERESIS)));
+        let finest_kept = self.level_at(distance * (1.0 / (1.0 + LOD_HYSTERESIS)));
+        self.mesh_of(level.clamp(finest_kept, coarsest_kept))
+    }
+
+    /// The level drawn at `distance`: 0 for the base, `i` for `levels[i - 1]`.
+    #[inline]
+    fn level_at(&self, distance: f32) -> usize {
         self.levels
             .iter()
             .take_while(|l| distance >= l.distance)
-            .last()
+            .count()
+    }
+
+    /// The mesh of a level (0: the base).
+    #[inline]
+    fn mesh_of(&self, level: usize) -> Handle<MeshData> {
+        level
+            .checked_sub(1)
+            .and_then(|i| self.levels.get(i))
             .map_or(self.base, |l| l.mesh)
+    }
+
+    /// The level that draws `mesh`, the finest if several do.
+    #[inline]
+    fn level_of(&self, mesh: Handle<MeshData>) -> Option<usize> {
+        if mesh == self.base {
+            return Some(0);
+        }
+        self.levels
+            .iter()
+            .position(|l| l.mesh == mesh)
+            .map(|i| i + 1)
     }
 }
 
+/// How far past a switch distance, as a fraction of it, an entity must move before
+/// [`select_mesh_lods`] changes its level (both ways): 5 %, so a level switching at 100 units
+/// is taken at 105 going out and left at 95 coming back.
+pub const LOD_HYSTERESIS: f32 = 0.05;
+
 /// Points each [`MeshLods`] entity's [`Mesh`] at the level for its distance from the first
-/// [`Camera`]'s eye, divided by the entity's largest world scale. Writes the `Mesh` only when
-/// the level changes, so change detection sees real switches only. No camera: nothing changes.
+/// [`Camera`]'s eye, divided by the entity's largest world scale, with
+/// [`LOD_HYSTERESIS`] around each switch ([`MeshLods::mesh_from`]; an entity whose `Mesh`
+/// was just added takes [`MeshLods::mesh_at`]). Writes the `Mesh` only
+/// when the level changes, so change detection sees real switches only. No camera: nothing
+/// changes.
 ///
 /// **Reads** `CameraView` (the first `Camera`'s), `GlobalTransform`, `MeshLods`. **Writes**
 /// `Mesh`. Runs in `Render`, before extraction, after `PostUpdate` has propagated transforms
@@ -143,7 +195,12 @@ pub fn select_mesh_lods(
         } else {
             0.0
         };
-        let chosen = lods.mesh_at(scaled);
+        // A mesh just added (a new entity) takes its level as is, with no margin.
+        let chosen = if mesh.is_added() {
+            lods.mesh_at(scaled)
+        } else {
+            lods.mesh_from(mesh.mesh, scaled)
+        };
         if mesh.mesh != chosen {
             mesh.mesh = chosen;
         }
@@ -251,6 +308,64 @@ mod tests {
             h[0],
             "an entity without levels is left alone"
         );
+    }
+
+    #[test]
+    fn a_level_is_kept_until_the_distance_is_past_the_switch_by_the_hysteresis() {
+        let h = handles(3);
+        let l = lods(&h);
+        // Going out from the base: kept to 105, the first level from there.
+        assert_eq!(l.mesh_from(h[0], 100.0), h[0]);
+        assert_eq!(l.mesh_from(h[0], 104.9), h[0]);
+        assert_eq!(l.mesh_from(h[0], 105.3), h[1]);
+        // Coming back: the first level kept down to 95.
+        assert_eq!(l.mesh_from(h[1], 99.0), h[1]);
+        assert_eq!(l.mesh_from(h[1], 95.1), h[1]);
+        assert_eq!(l.mesh_from(h[1], 94.9), h[0]);
+        // A jump skips levels, each switch passed with its own margin.
+        assert_eq!(l.mesh_from(h[0], 1000.0), h[2]);
+        assert_eq!(l.mesh_from(h[2], 396.0), h[2]);
+        assert_eq!(l.mesh_from(h[2], 300.0), h[1]);
+        assert_eq!(l.mesh_from(h[2], 10.0), h[0]);
+        // A mesh that is none of the levels takes the plain level.
+        let other = handles(4)[3];
+        assert_eq!(l.mesh_from(other, 101.0), h[1]);
+
+        // Through the system, an entity hovering at the switch: one change, not one a frame.
+        let mut world = World::new();
+        let camera = world.spawn((Camera::default(), CameraView::default())).id();
+        let e = world
+            .spawn((
+                GlobalTransform::from(Transform::from_xyz(0.0, 0.0, 90.0)),
+                Mesh::new(h[0]),
+                l,
+            ))
+            .id();
+        let mut switches = 0;
+        let mut last = h[0];
+        for frame in 0..200 {
+            // 90 → 110 → 90 …, a slow sway across the switch at 100.
+            let z = -(10.0 + 10.0 * (frame as f32 * 0.2).sin());
+            world.get_mut::<CameraView>(camera).unwrap().eye = Vec3::new(0.0, 0.0, z);
+            world.run_system_cached(select_mesh_lods).unwrap();
+            let now = world.get::<Mesh>(e).unwrap().mesh;
+            if now != last {
+                switches += 1;
+                last = now;
+            }
+        }
+        // Each sway past 105 and back below 95 is two switches (about 6 sways in 200 frames).
+        assert!((2..=14).contains(&switches), "{switches} switches");
+        // Swaying only between 97 and 103 never switches.
+        world.get_mut::<CameraView>(camera).unwrap().eye = Vec3::ZERO;
+        world.run_system_cached(select_mesh_lods).unwrap();
+        let before = world.get::<Mesh>(e).unwrap().mesh;
+        for frame in 0..200 {
+            let z = 90.0 - (100.0 + 3.0 * (frame as f32 * 0.5).sin());
+            world.get_mut::<CameraView>(camera).unwrap().eye = Vec3::new(0.0, 0.0, z);
+            world.run_system_cached(select_mesh_lods).unwrap();
+            assert_eq!(world.get::<Mesh>(e).unwrap().mesh, before, "frame {frame}");
+        }
     }
 
     #[test]

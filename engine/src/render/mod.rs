@@ -42,7 +42,7 @@ pub use batch::{
     extract_render_batches,
 };
 pub use components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
-pub use lod::{MeshLod, MeshLodError, MeshLods, select_mesh_lods};
+pub use lod::{LOD_HYSTERESIS, MeshLod, MeshLodError, MeshLods, select_mesh_lods};
 pub use resources::{
     AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, GpuAssetStats,
     RetainCpuData, ShaderError, ShaderStatus, UnknownDebugView,
