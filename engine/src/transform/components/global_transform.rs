@@ -89,15 +89,7 @@ impl GlobalTransform {
     #[inline]
     pub(crate) fn normal_matrix3a(&self) -> Mat3A {
         let m = self.0.matrix3;
-        // The inverse-transpose is the cofactor matrix over the determinant: one set of cross
-        // products serves the determinant, the inverse and the fallback (this runs once per
-        // drawn instance per frame).
-        let cofactor = Mat3A::from_cols(
-            m.y_axis.cross(m.z_axis),
-            m.z_axis.cross(m.x_axis),
-            m.x_axis.cross(m.y_axis),
-        );
-        let det = m.x_axis.dot(cofactor.x_axis);
+        let (cofactor, det) = cofactor_and_determinant(m);
         // The usual case, in f32: with the product of the squared axis lengths between 1e-12
         // and 1e12, `det² > 1e-24·|x|²|y|²|z|²` (the invertibility test of the f64 path,
         // squared) can neither overflow nor underflow and the inverse is finite. NaN fails
@@ -128,11 +120,24 @@ impl GlobalTransform {
     }
 }
 
+/// The cofactor matrix of `m` and its determinant. The inverse-transpose is the cofactor
+/// matrix over the determinant: one set of cross products serves the determinant, the
+/// inverse and the fallback (this runs once per drawn instance per frame).
+#[inline]
+fn cofactor_and_determinant(m: Mat3A) -> (Mat3A, f32) {
+    let cofactor = Mat3A::from_cols(
+        m.y_axis.cross(m.z_axis),
+        m.z_axis.cross(m.x_axis),
+        m.x_axis.cross(m.y_axis),
+    );
+    (cofactor, m.x_axis.dot(cofactor.x_axis))
+}
+
 /// [`GlobalTransform::normal_matrix3a`] for very large, very small, singular or non-finite
 /// axes: the test in f64, then the fallbacks.
 #[cold]
 #[inline(never)]
-fn normal_matrix_of_unusual(cofactor: Mat3A, det: f32, m: glam::Mat3A) -> Mat3A {
+fn normal_matrix_of_unusual(cofactor: Mat3A, det: f32, m: Mat3A) -> Mat3A {
     // |x|·|y|·|z| in f64, where the product of squares cannot overflow.
     let scale = (f64::from(m.x_axis.length_squared())
         * f64::from(m.y_axis.length_squared())
@@ -199,12 +204,7 @@ mod tests {
                 .with_scale(scale),
             );
             let m = g.affine().matrix3;
-            let cofactor = Mat3A::from_cols(
-                m.y_axis.cross(m.z_axis),
-                m.z_axis.cross(m.x_axis),
-                m.x_axis.cross(m.y_axis),
-            );
-            let det = m.x_axis.dot(cofactor.x_axis);
+            let (cofactor, det) = cofactor_and_determinant(m);
             let product =
                 m.x_axis.length_squared() * m.y_axis.length_squared() * m.z_axis.length_squared();
             if (1e-12..=1e12).contains(&product) {
