@@ -139,3 +139,18 @@ fn backends_tried() -> String {
         Err(_) => format!("{:?} (default; WGPU_BACKEND unset)", wgpu::Backends::all()),
     }
 }
+
+/// The headless context for the engine's own GPU unit tests, or `None` after one skip line
+/// (a failure with `ENGINE_REQUIRE_GPU=1`, as CI sets).
+#[cfg(test)]
+pub(crate) fn test_gpu(test: &str) -> Option<GpuContext> {
+    match GpuContext::headless_with_backends(wgpu::Backends::VULKAN) {
+        Ok(ctx) => Some(ctx),
+        Err(e) => {
+            let required = std::env::var("ENGINE_REQUIRE_GPU").is_ok_and(|v| v == "1");
+            assert!(!required, "ENGINE_REQUIRE_GPU=1 but {e}");
+            println!("SKIP {test}: {e}");
+            None
+        }
+    }
+}

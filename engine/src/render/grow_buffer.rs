@@ -55,7 +55,7 @@ impl<T: bytemuck::Pod> GrowBuffer<T> {
             self.capacity = capacity;
         }
         let buffer = self.buffer.as_ref()?;
-        queue.write_buffer(buffer, 0, bytemuck::cast_slice(data));
+        write_bytes(queue, buffer, bytemuck::cast_slice(data));
         Some(buffer)
     }
 
@@ -67,5 +67,108 @@ impl<T: bytemuck::Pod> GrowBuffer<T> {
     /// Elements the buffer holds (0 before the first write).
     pub(crate) fn capacity(&self) -> u64 {
         self.capacity
+    }
+}
+
+/// Writes of this many bytes and more are copied into their staging memory by every thread of
+/// the [`ComputeTaskPool`](bevy_tasks::ComputeTaskPool), the calling one included.
+const PARALLEL_COPY_MIN_BYTES: usize = 1 << 20;
+
+/// Bytes per piece of a parallel copy.
+const PARALLEL_COPY_PIECE_BYTES: usize = 256 << 10;
+
+/// `queue.write_buffer(buffer, 0, bytes)`; a large write goes through `write_buffer_with`,
+/// its staging memory filled in pieces shared over the compute pool's threads (the copy is
+/// bound by first touches of fresh staging pages, which threads take in parallel).
+fn write_bytes(queue: &wgpu::Queue, buffer: &wgpu::Buffer, bytes: &[u8]) {
+    let pool = bevy_tasks::ComputeTaskPool::get_or_init(bevy_tasks::TaskPool::default);
+    let size = wgpu::BufferSize::new(bytes.len() as u64);
+    let view = match size {
+        Some(size) if bytes.len() >= PARALLEL_COPY_MIN_BYTES && pool.thread_num() > 1 => {
+            queue.write_buffer_with(buffer, 0, size)
+        }
+        _ => None,
+    };
+    let Some(mut view) = view else {
+        queue.write_buffer(buffer, 0, bytes);
+        return;
+    };
+    // Whole pieces as arrays (a `WriteOnly` of an array can go to another thread, one of a
+    // slice cannot), the remainder on this thread.
+    let (whole, mut remainder) = view.slice(..).into_chunks::<PARALLEL_COPY_PIECE_BYTES>();
+    let sources = bytes.chunks_exact(PARALLEL_COPY_PIECE_BYTES);
+    let tail = sources.remainder();
+    let pieces: Vec<_> = whole.into_iter().zip(sources).collect();
+    super::batch::share_out(
+        pool,
+        pieces,
+        |(dst, src): (wgpu::WriteOnly<'_, [u8; PARALLEL_COPY_PIECE_BYTES]>, &[u8])| {
+            let mut dst: wgpu::WriteOnly<'_, [u8]> = dst.into();
+            dst.copy_from_slice(src);
+        },
+    );
+    remainder.copy_from_slice(tail);
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::render::context::test_gpu;
+
+    /// The first `len` bytes of `buffer`, copied out through a readback buffer.
+    fn read_back(ctx: &crate::render::GpuContext, buffer: &wgpu::Buffer, len: u64) -> Vec<u8> {
+        let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
+            label: Some("grow buffer test readback"),
+            size: len,
+            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+            mapped_at_creation: false,
+        });
+        let mut encoder = ctx
+            .device
+            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
+                label: Some("grow buffer test copy"),
+            });
+        encoder.copy_buffer_to_buffer(buffer, 0, &readback, 0, len);
+        ctx.queue.submit([encoder.finish()]);
+        readback
+            .slice(..)
+            .map_async(wgpu::MapMode::Read, |r| r.unwrap());
+        ctx.device
+            .poll(wgpu::PollType::wait_indefinitely())
+            .unwrap();
+        let bytes = readback.slice(..).get_mapped_range().unwrap().to_vec();
+        readback.unmap();
+        bytes
+    }
+
+    #[test]
+    fn large_writes_copied_by_several_threads_arrive_whole() {
+        let Some(ctx) = test_gpu("large_writes_copied_by_several_threads_arrive_whole") else {
+            return;
+        };
+        // Two threads, so the write takes the shared path whatever the machine.
+        bevy_tasks::ComputeTaskPool::get_or_init(|| {
+            bevy_tasks::TaskPoolBuilder::new().num_threads(2).build()
+        });
+        let mut grow = GrowBuffer::<u32>::new("grow buffer test", wgpu::BufferUsages::COPY_SRC, 1);
+        // Small (one plain write), then large: several whole pieces and a remainder.
+        const { assert!(5 * PARALLEL_COPY_PIECE_BYTES + 4 * 1234 >= PARALLEL_COPY_MIN_BYTES) };
+        for len in [1000usize, (5 * PARALLEL_COPY_PIECE_BYTES + 4 * 1234) / 4] {
+            let data: Vec<u32> = (0..len as u32)
+                .map(|i| i.wrapping_mul(2_654_435_761))
+                .collect();
+            let buffer = grow
+                .write(&ctx.device, &ctx.queue, &data, u64::MAX)
+                .unwrap()
+                .clone();
+            let back = read_back(&ctx, &buffer, (len * 4) as u64);
+            let back: &[u32] = bytemuck::cast_slice(&back);
+            let first_wrong = back.iter().zip(&data).position(|(a, b)| a != b);
+            assert_eq!(
+                first_wrong, None,
+                "{len} elements: the first element that differs"
+            );
+        }
     }
 }

@@ -225,21 +225,7 @@ impl GpuTexture {
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
-    use crate::render::GpuContext;
-
-    /// The headless context, or `None` after one skip line (a failure with
-    /// `ENGINE_REQUIRE_GPU=1`).
-    fn gpu(test: &str) -> Option<GpuContext> {
-        match GpuContext::headless_with_backends(wgpu::Backends::VULKAN) {
-            Ok(ctx) => Some(ctx),
-            Err(e) => {
-                let required = std::env::var("ENGINE_REQUIRE_GPU").is_ok_and(|v| v == "1");
-                assert!(!required, "ENGINE_REQUIRE_GPU=1 but {e}");
-                println!("SKIP {test}: {e}");
-                None
-            }
-        }
-    }
+    use crate::render::context::test_gpu as gpu;
 
     #[test]
     fn a_level_larger_than_the_budget_arrives_whole_in_bands() {
