@@ -44,21 +44,29 @@ impl<'a> BandedUpload<'a> {
         }
     }
 
-    /// Writes one level of one layer: `data` holds `height` rows of `width` texels of
-    /// `bytes_per_texel` each, tightly packed. Returns the bytes written: fewer than asked
-    /// (the rows that fit) when `data` is shorter than the level.
-    #[allow(clippy::too_many_arguments)]
+    /// Writes one level of one layer of `texture`: `data` holds the level's rows, top first,
+    /// tightly packed (the level's size and the bytes of a texel come from the texture).
+    /// Returns the bytes written: fewer than the level's (the whole rows that fit) when `data`
+    /// is shorter, nothing for a level the texture does not have or a format without a
+    /// single copy size (depth-stencil).
     pub(crate) fn write(
         &mut self,
         texture: &wgpu::Texture,
         mip_level: u32,
         layer: u32,
-        width: u32,
-        height: u32,
-        bytes_per_texel: u32,
         data: &[u8],
     ) -> usize {
-        let row = width as usize * bytes_per_texel as usize;
+        let texel = texture
+            .format()
+            .block_copy_size(Some(wgpu::TextureAspect::All));
+        let (Some(texel), true) = (texel, mip_level < texture.mip_level_count()) else {
+            return 0;
+        };
+        let size = texture
+            .size()
+            .mip_level_size(mip_level, texture.dimension());
+        let (width, height) = (size.width, size.height);
+        let row = width as usize * texel as usize;
         if row == 0 {
             return 0;
         }
@@ -181,15 +189,7 @@ impl GpuTexture {
         // texture never has its whole size in staging buffers at once.
         let mut upload = BandedUpload::new(device, queue);
         for (level, mip) in mips.iter().take(count).enumerate() {
-            upload.write(
-                &texture,
-                level as u32,
-                0,
-                mip.width,
-                mip.height,
-                4,
-                &mip.data,
-            );
+            upload.write(&texture, level as u32, 0, &mip.data);
         }
         let view = texture.create_view(&wgpu::TextureViewDescriptor {
             label: Some(label),
@@ -250,15 +250,7 @@ mod tests {
             view_formats: &[],
         });
         let mut upload = BandedUpload::new(&ctx.device, &ctx.queue);
-        let written = upload.write(
-            &texture,
-            0,
-            0,
-            width,
-            height,
-            4,
-            bytemuck::cast_slice(&values),
-        );
+        let written = upload.write(&texture, 0, 0, bytemuck::cast_slice(&values));
         upload.flush();
         assert_eq!(written, values.len() * 4);
         // A flush before the second and the third band, and the last one.
@@ -300,8 +292,9 @@ mod tests {
         });
         let mut upload = BandedUpload::new(&ctx.device, &ctx.queue);
         // Two and a half rows of four texels: the two whole rows are written, nothing panics.
-        assert_eq!(upload.write(&texture, 0, 0, 4, 4, 4, &[7u8; 40]), 32);
-        assert_eq!(upload.write(&texture, 0, 0, 0, 4, 4, &[7u8; 40]), 0);
+        assert_eq!(upload.write(&texture, 0, 0, &[7u8; 40]), 32);
+        // A level the texture does not have: nothing written, nothing panics.
+        assert_eq!(upload.write(&texture, 1, 0, &[7u8; 64]), 0);
         upload.flush();
         assert_eq!(upload.flushes, 1);
     }

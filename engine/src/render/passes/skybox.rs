@@ -324,15 +324,7 @@ impl SkyboxPass {
         let mut upload = BandedUpload::new(device, &ctx.queue);
         for (layer, face) in cube.faces.iter().enumerate() {
             for (level, mip) in face.mips.iter().take(levels).enumerate() {
-                bytes += upload.write(
-                    &texture,
-                    level as u32,
-                    layer as u32,
-                    mip.width,
-                    mip.height,
-                    4,
-                    &mip.data,
-                ) as u64;
+                bytes += upload.write(&texture, level as u32, layer as u32, &mip.data) as u64;
             }
         }
         upload.flush();

@@ -463,15 +463,7 @@ impl TerrainPass {
         });
         // In bands, each map's staging memory freed before the next one's is allocated.
         let mut upload = BandedUpload::new(device, &ctx.queue);
-        upload.write(
-            &heights,
-            0,
-            0,
-            data.side,
-            data.side,
-            4,
-            bytemuck::cast_slice(&data.heights),
-        );
+        upload.write(&heights, 0, 0, bytemuck::cast_slice(&data.heights));
         upload.flush();
         let map = |map: &Option<crate::assets::TextureData>,
                    fallback: [u8; 4],
