@@ -7,12 +7,14 @@ use super::resources::FrameStats;
 use crate::assets::{Aabb, Assets, Handle, MeshData};
 use crate::camera::{Camera, CameraView};
 use crate::transform::GlobalTransform;
+use bevy_ecs::change_detection::{ContiguousMut, ContiguousRef, Tick};
 use bevy_ecs::prelude::*;
 use bevy_tasks::{ComputeTaskPool, TaskPool};
 use glam::{Mat4, Vec3, Vec4};
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::ops::Range;
+use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
 
@@ -129,9 +131,14 @@ pub struct RenderBatches {
     groups: Groups,
     /// Per mesh handle index: its bounding sphere this frame (`Some(None)`: no such mesh).
     spheres: Vec<Option<Option<BoundingSphere>>>,
-    /// The groups of each chunk of a frame extracted in parallel, local to the chunk (kept
-    /// for their allocations).
-    chunks: Vec<Groups>,
+    /// Per group, as the frame began: what an entity's cached group is checked against.
+    infos: Vec<GroupInfo>,
+    /// The groups of each chunk of a frame, local to the chunk (kept for their allocations).
+    chunks: Vec<ChunkGroups>,
+    /// What the entities' [`DrawGroupCache`]s name groups of; 0 before the first frame.
+    epoch: u32,
+    /// Rows of the last frame that took their group from their cache.
+    pub(crate) reused: u32,
 }
 
 #[derive(Debug, Default)]
@@ -151,14 +158,6 @@ struct Groups {
 const RECENT_SETS: usize = 32;
 
 impl Groups {
-    /// Empties the table (a chunk's local groups, which need no stable indices).
-    fn clear(&mut self) {
-        self.index.clear();
-        self.entries.clear();
-        self.slots.clear();
-        self.recent = [[None; 2]; RECENT_SETS];
-    }
-
     /// The group of `key`, appended (with `material` and no instances) when new.
     #[inline(always)]
     fn group_of(&mut self, key: BatchKey, material: &Material) -> u32 {
@@ -267,12 +266,17 @@ impl BatchKey {
 
 impl RenderBatches {
     /// Starts a frame: zeroes every group's count, keeping the allocations. Groups that stayed
-    /// empty are forgotten when they outnumber the live ones (no unbounded growth).
+    /// empty are forgotten when they outnumber the live ones (no unbounded growth); the
+    /// groups' indices then move, and every entity's cached group is forgotten with them.
     pub fn begin(&mut self, camera: Option<CameraView>) {
         self.camera = camera;
+        if self.epoch == 0 {
+            self.epoch = next_epoch();
+        }
         let g = &mut self.groups;
         let live = g.entries.iter().filter(|e| e.2 > 0).count();
         if g.entries.len() > 64 && g.entries.len() > 2 * live {
+            self.epoch = next_epoch();
             g.entries.retain(|e| e.2 > 0);
             g.index.clear();
             for (i, e) in g.entries.iter().enumerate() {
@@ -419,16 +423,44 @@ impl BoundingSphere {
     }
 }
 
-/// The drawable entities extraction reads.
+/// The batch group an entity's drawable fell into at its last extraction, kept on the entity
+/// (a component every [`Mesh`] requires) so that while its `Mesh` and `Material` stay
+/// unchanged a frame finds its group without reading its material or building its key.
+/// Written by [`extract_render_batches`] alone, without change detection; there is nothing to
+/// set. It names a group only of the [`RenderBatches`] whose epoch it carries, and only while
+/// the group's layer and winding are still the entity's; a default one names none.
+#[derive(Component, Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DrawGroupCache {
+    /// The [`RenderBatches::epoch`] the group index belongs to; 0: none.
+    epoch: u32,
+    /// The index of the group in the frame's groups.
+    group: u32,
+}
+
+/// A fresh epoch, never 0, never handed out twice (in practice): every [`RenderBatches`]
+/// gets its own, and a new one whenever its groups' indices move, so no entity's
+/// [`DrawGroupCache`] can name a group of another set or a moved one.
+fn next_epoch() -> u32 {
+    static NEXT: AtomicU32 = AtomicU32::new(1);
+    loop {
+        let epoch = NEXT.fetch_add(1, Ordering::Relaxed);
+        if epoch != 0 {
+            return epoch;
+        }
+    }
+}
+
+/// The drawable entities extraction reads (and the group cache it keeps on each).
 pub type DrawableQuery<'w, 's> = Query<
     'w,
     's,
     (
-        &'static Mesh,
-        &'static Material,
+        Ref<'static, Mesh>,
+        Ref<'static, Material>,
         &'static GlobalTransform,
         Option<&'static Visibility>,
         Has<CockpitLayer>,
+        &'static mut DrawGroupCache,
     ),
 >;
 
@@ -455,11 +487,14 @@ const CHUNKS_PER_THREAD: usize = 8;
 ///
 /// Two passes over the drawables: one counts each into its group (after the frustum and
 /// visibility tests), the other writes its instance data straight into its place, so the
-/// instance data is written once, already contiguous per batch. From
-/// `PARALLEL_MIN_DRAWABLES` (8192) drawables up, both passes are shared out in chunks of table
-/// rows over the [`ComputeTaskPool`]'s threads, the calling thread included. The result is the
-/// same either way: the same batches in the same order, and the instances of each batch in
-/// query order.
+/// instance data is written once, already contiguous per batch. An entity whose `Mesh` and
+/// `Material` did not change since the last extraction (and whose layer and winding did not
+/// either) takes its group from the previous frame without reading its material or building
+/// its key. From `PARALLEL_MIN_DRAWABLES` (8192) drawables up, both passes are shared out in
+/// chunks of table rows over the [`ComputeTaskPool`]'s threads, the calling thread included.
+/// The result is the same either way, and the same as grouping every entity by its key from
+/// scratch: the same batches in the same order, and the instances of each batch in query
+/// order.
 pub fn extract_render_batches(
     batches: ResMut<RenderBatches>,
     stats: ResMut<FrameStats>,
@@ -483,7 +518,7 @@ fn extract(
     mut stats: ResMut<FrameStats>,
     cameras: Query<&CameraView, With<Camera>>,
     meshes: Option<Res<Assets<MeshData>>>,
-    drawables: DrawableQuery,
+    mut drawables: DrawableQuery,
     parallel_min: usize,
 ) {
     let start = Instant::now();
@@ -491,22 +526,35 @@ fn extract(
     batches.begin(camera);
     let frustum = camera.map(|view| Frustum::from_clip_from_world(view.clip_from_world));
     let meshes = meshes.as_deref();
-    let tables = drawables.contiguous_iter().ok().map(|tables| {
-        tables
-            .map(|(meshes, materials, globals, visibility, cockpit)| Rows {
-                meshes,
-                materials,
-                globals,
-                visibility,
-                cockpit,
-            })
-            .collect::<Vec<_>>()
-    });
-    match tables {
-        Some(tables) if tables.iter().map(Rows::len).sum::<usize>() >= parallel_min => {
-            extract_parallel(&mut batches, frustum.as_ref(), meshes, &tables);
+    match drawables.contiguous_iter_mut() {
+        Ok(tables) => {
+            let tables: Vec<Rows<'_>> = tables
+                .map(
+                    |(meshes, materials, globals, visibility, cockpit, caches)| {
+                        let (mesh_changed, material_changed) = (
+                            meshes.changed_ticks_slice(),
+                            materials.changed_ticks_slice(),
+                        );
+                        Rows {
+                            last_run: meshes.last_run_tick(),
+                            this_run: meshes.this_run_tick(),
+                            mesh_changed,
+                            material_changed,
+                            meshes: ContiguousRef::into_inner(meshes),
+                            materials: ContiguousRef::into_inner(materials),
+                            globals,
+                            visibility,
+                            cockpit,
+                            caches: ContiguousMut::bypass_change_detection_split(caches).0,
+                        }
+                    },
+                )
+                .collect();
+            let parallel = tables.iter().map(Rows::len).sum::<usize>() >= parallel_min;
+            extract_tables(&mut batches, frustum.as_ref(), meshes, tables, parallel);
         }
-        _ => extract_on_this_thread(&mut batches, frustum.as_ref(), meshes, &drawables),
+        // Not reached while every component read is table-stored: grouping by key from scratch.
+        Err(_) => extract_by_key(&mut batches, frustum.as_ref(), meshes, &drawables),
     }
     stats.batches = batches.batches.len() as u32;
     stats.instances = batches.instances.len() as u32;
@@ -523,11 +571,21 @@ fn is_drawn(
     visibility: Option<&Visibility>,
     cockpit: bool,
 ) -> bool {
-    visibility != Some(&Visibility::Hidden)
-        && (cockpit
-            || frustum.is_none_or(|frustum| {
-                sphere().is_none_or(|sphere| frustum.intersects_sphere(sphere, global))
-            }))
+    visibility != Some(&Visibility::Hidden) && in_view(frustum, sphere, global, cockpit)
+}
+
+/// Whether a drawable is in view (always, on the cockpit layer).
+#[inline]
+fn in_view(
+    frustum: Option<&Frustum>,
+    sphere: impl FnOnce() -> Option<BoundingSphere>,
+    global: &GlobalTransform,
+    cockpit: bool,
+) -> bool {
+    cockpit
+        || frustum.is_none_or(|frustum| {
+            sphere().is_none_or(|sphere| frustum.intersects_sphere(sphere, global))
+        })
 }
 
 /// The layer of a drawable.
@@ -540,17 +598,20 @@ fn layer_of(cockpit: bool) -> RenderLayer {
     }
 }
 
-/// Both passes one entity at a time, in query order (small frames, or drawables that are not
-/// all table-stored). Each mesh's bounding sphere is worked out on first use.
-fn extract_on_this_thread(
+/// Both passes one entity at a time, in query order, every entity grouped by its key from
+/// scratch: for drawables that are not all table-stored. Each mesh's bounding sphere is worked
+/// out on first use. Entities' group caches are not read or written, so they are all
+/// invalidated (a new epoch).
+fn extract_by_key(
     batches: &mut RenderBatches,
     frustum: Option<&Frustum>,
     meshes: Option<&Assets<MeshData>>,
     drawables: &DrawableQuery,
 ) {
+    batches.epoch = next_epoch();
     let mut spheres = std::mem::take(&mut batches.spheres);
     spheres.clear();
-    for (mesh, material, global, visibility, cockpit) in drawables {
+    for (mesh, material, global, visibility, cockpit, _) in drawables {
         let sphere = || {
             let index = mesh.mesh.index() as usize;
             if index >= spheres.len() {
@@ -563,21 +624,26 @@ fn extract_on_this_thread(
             })
         };
         let drawn = is_drawn(frustum, sphere, global, visibility, cockpit);
-        batches.count(drawn.then_some((mesh, material, global, layer_of(cockpit))));
+        batches.count(drawn.then_some((&*mesh, &*material, global, layer_of(cockpit))));
     }
     batches.spheres = spheres;
     batches.layout();
-    batches.write(drawables.iter().map(|(_, _, global, _, _)| global));
+    batches.write(drawables.iter().map(|(_, _, global, _, _, _)| global));
 }
 
-/// Consecutive rows of one table of drawables.
-#[derive(Debug, Clone, Copy)]
+/// Consecutive rows of one table of drawables, with their change ticks and group caches.
+#[derive(Debug)]
 struct Rows<'a> {
     meshes: &'a [Mesh],
     materials: &'a [Material],
     globals: &'a [GlobalTransform],
     visibility: Option<&'a [Visibility]>,
     cockpit: bool,
+    mesh_changed: &'a [Tick],
+    material_changed: &'a [Tick],
+    last_run: Tick,
+    this_run: Tick,
+    caches: &'a mut [DrawGroupCache],
 }
 
 impl<'a> Rows<'a> {
@@ -586,74 +652,299 @@ impl<'a> Rows<'a> {
             .len()
             .min(self.materials.len())
             .min(self.globals.len())
+            .min(self.mesh_changed.len())
+            .min(self.material_changed.len())
+            .min(self.caches.len())
     }
 
-    /// These rows cut into pieces of at most `rows` (at least one row each).
-    fn pieces(self, rows: usize) -> impl Iterator<Item = Rows<'a>> {
-        let len = self.len();
+    /// These rows cut into pieces of at most `rows` (at least one row each), pushed in order.
+    fn cut(self, rows: usize, into: &mut Vec<Rows<'a>>) {
         let rows = rows.max(1);
-        (0..len).step_by(rows).map(move |at| {
-            let end = (at + rows).min(len);
-            Rows {
-                meshes: &self.meshes[at..end],
-                materials: &self.materials[at..end],
-                globals: &self.globals[at..end],
-                visibility: self.visibility.and_then(|v| v.get(at..end)),
-                cockpit: self.cockpit,
+        let mut rest = self;
+        loop {
+            let len = rest.len();
+            if len <= rows {
+                if len > 0 {
+                    into.push(rest);
+                }
+                return;
             }
-        })
+            let (head, tail) = rest.split_at(rows);
+            into.push(head);
+            rest = tail;
+        }
     }
 
-    /// Counts these rows, in order, into `groups` (frustum test with the `spheres` table).
-    fn count(
-        &self,
-        groups: &mut Groups,
-        frustum: Option<&Frustum>,
-        spheres: &[Option<Option<BoundingSphere>>],
-    ) {
+    /// The first `at` rows and the rest (`at < self.len()`).
+    fn split_at(self, at: usize) -> (Rows<'a>, Rows<'a>) {
+        let (caches, caches_tail) = self.caches.split_at_mut(at);
+        let visibility = self.visibility.map(|v| v.split_at(at.min(v.len())));
+        let head = Rows {
+            meshes: &self.meshes[..at],
+            materials: &self.materials[..at],
+            globals: &self.globals[..at],
+            visibility: visibility.map(|v| v.0),
+            cockpit: self.cockpit,
+            mesh_changed: &self.mesh_changed[..at],
+            material_changed: &self.material_changed[..at],
+            last_run: self.last_run,
+            this_run: self.this_run,
+            caches,
+        };
+        let tail = Rows {
+            meshes: &self.meshes[at..],
+            materials: &self.materials[at..],
+            globals: &self.globals[at..],
+            visibility: visibility.map(|v| v.1),
+            mesh_changed: &self.mesh_changed[at..],
+            material_changed: &self.material_changed[at..],
+            caches: caches_tail,
+            ..head
+        };
+        (head, tail)
+    }
+
+    /// Assigns these rows, in order, to the chunk's `local` groups (appending one slot per
+    /// row; [`ChunkGroups::tally`] counts them). A row whose cached group is still its own
+    /// takes it; the others are grouped by key (and their caches invalidated until the write
+    /// pass names their group).
+    fn assign(&mut self, local: &mut ChunkGroups, frame: &FrameGroups<'_>) {
         let layer = layer_of(self.cockpit);
-        let rows = self.meshes.iter().zip(self.materials).zip(self.globals);
-        for (i, ((mesh, material), global)) in rows.enumerate() {
-            let visibility = self.visibility.and_then(|v| v.get(i));
+        let len = self.len();
+        let mut slots = std::mem::take(&mut local.slots);
+        let start = slots.len();
+        slots.resize(start + len, HIDDEN);
+        let mut reused = 0;
+        let (last_run, this_run) = (self.last_run, self.this_run);
+        let rows = self
+            .meshes
+            .iter()
+            .zip(self.materials)
+            .zip(self.globals)
+            .zip(self.mesh_changed.iter().zip(self.material_changed))
+            .zip(self.caches.iter_mut())
+            .zip(&mut slots[start..]);
+        for (i, (((((mesh, material), global), (mesh_tick, material_tick)), cache), slot)) in
+            rows.enumerate()
+        {
+            if mesh_tick.is_newer_than(last_run, this_run)
+                || material_tick.is_newer_than(last_run, this_run)
+            {
+                cache.epoch = 0;
+            }
+            if self.visibility.and_then(|v| v.get(i)) == Some(&Visibility::Hidden) {
+                continue;
+            }
+            let mirrored = global.is_mirrored();
+            let cached = (cache.epoch == frame.epoch)
+                .then(|| frame.infos.get(cache.group as usize))
+                .flatten()
+                .filter(|info| info.layer == layer && info.mirrored == mirrored);
+            if let Some(info) = cached {
+                if in_view(frame.frustum, || info.sphere, global, self.cockpit) {
+                    *slot = local.of_frame_group(cache.group);
+                    reused += 1;
+                }
+                continue;
+            }
+            cache.epoch = 0;
             let sphere = || {
-                spheres
+                frame
+                    .spheres
                     .get(mesh.mesh.index() as usize)
                     .copied()
                     .flatten()
                     .flatten()
             };
-            let drawn = is_drawn(frustum, sphere, global, visibility, self.cockpit);
-            groups.count(drawn.then_some((mesh, material, global, layer)));
+            if !in_view(frame.frustum, sphere, global, self.cockpit) {
+                continue;
+            }
+            let key = BatchKey {
+                layer,
+                mirrored,
+                mesh: mesh.mesh,
+                submesh: mesh.submesh,
+                material: material.key(),
+            };
+            *slot = local.of_key(key, material, frame.groups) | MISSED;
+        }
+        local.slots = slots;
+        local.reused += reused;
+    }
+}
+
+/// A row that is not drawn this frame, in [`ChunkGroups::slots`].
+const HIDDEN: u32 = u32::MAX;
+
+/// Flags a row of [`ChunkGroups::slots`] whose group cache the write pass sets.
+const MISSED: u32 = 1 << 31;
+
+/// Direct-mapped entries of [`ChunkGroups::direct`] (a power of two).
+const DIRECT: usize = 256;
+
+/// What the chunks of a frame read while they count: the frame's groups as the frame began.
+#[derive(Clone, Copy)]
+struct FrameGroups<'a> {
+    groups: &'a Groups,
+    /// Per frame group: what a cached row is checked against, and its mesh's bounds.
+    infos: &'a [GroupInfo],
+    /// Per mesh handle index: its bounding sphere (`Some(None)`: no such mesh).
+    spheres: &'a [Option<Option<BoundingSphere>>],
+    frustum: Option<&'a Frustum>,
+    epoch: u32,
+}
+
+/// What a cached row's group is checked against and culled with.
+#[derive(Debug, Clone, Copy)]
+struct GroupInfo {
+    layer: RenderLayer,
+    mirrored: bool,
+    /// The mesh's bounding sphere, `None` when it has no bounds (never culled).
+    sphere: Option<BoundingSphere>,
+}
+
+/// One chunk's groups: each is a group the frame already had, or a key new this frame. Each
+/// appears once, so a batch's instances from this chunk are one range, in row order.
+#[derive(Debug, Default)]
+struct ChunkGroups {
+    /// The frame group of each (`NEW` until the merge gives a new key one), the rows
+    /// counted, and the write cursor.
+    entries: Vec<ChunkEntry>,
+    /// The entries of keys new this frame, with their key and material.
+    new: Vec<(u32, BatchKey, Material)>,
+    /// Per row: the entry (`| MISSED` for a row grouped by key), or `HIDDEN`.
+    slots: Vec<u32>,
+    /// Frame group → entry, direct-mapped by the group's low bits…
+    direct: Vec<(u32, u32)>,
+    /// …and for the groups that collide there.
+    by_group: HashMap<u32, u32, BuildHasherDefault<FxHasher>>,
+    /// New keys → entry.
+    by_key: HashMap<BatchKey, u32, BuildHasherDefault<FxHasher>>,
+    /// Recently looked-up keys and their entries, as in [`Groups::recent`].
+    recent: [[Option<(BatchKey, u32)>; 2]; RECENT_SETS],
+    /// Rows that took their cached group.
+    reused: u32,
+}
+
+#[derive(Debug, Clone, Copy)]
+struct ChunkEntry {
+    group: u32,
+    count: u32,
+    cursor: u32,
+}
+
+/// [`ChunkEntry::group`] of a key the frame's groups do not have yet.
+const NEW: u32 = u32::MAX;
+
+impl ChunkGroups {
+    /// Empties the chunk's groups, keeping the allocations.
+    fn clear(&mut self) {
+        self.entries.clear();
+        self.new.clear();
+        self.slots.clear();
+        self.direct.clear();
+        self.direct.resize(DIRECT, (NEW, 0));
+        self.by_group.clear();
+        self.by_key.clear();
+        self.recent = [[None; 2]; RECENT_SETS];
+        self.reused = 0;
+    }
+
+    /// The entry of frame group `group`.
+    #[inline(always)]
+    fn of_frame_group(&mut self, group: u32) -> u32 {
+        let direct = &mut self.direct[group as usize & (DIRECT - 1)];
+        if direct.0 == group {
+            return direct.1;
+        }
+        let entries = &mut self.entries;
+        let entry = *self.by_group.entry(group).or_insert_with(|| {
+            entries.push(ChunkEntry {
+                group,
+                count: 0,
+                cursor: 0,
+            });
+            entries.len() as u32 - 1
+        });
+        *direct = (group, entry);
+        entry
+    }
+
+    /// The entry of `key` (the frame group's, when the frame has one).
+    #[inline]
+    fn of_key(&mut self, key: BatchKey, material: &Material, frame: &Groups) -> u32 {
+        let set = key.recent_set();
+        if let [Some((k, entry)), _] | [_, Some((k, entry))] = self.recent[set]
+            && k.same_as(&key)
+        {
+            return entry;
+        }
+        let entry = match frame.index.get(&key) {
+            Some(&group) => self.of_frame_group(group as u32),
+            None => {
+                let (entries, new) = (&mut self.entries, &mut self.new);
+                *self.by_key.entry(key).or_insert_with(|| {
+                    let entry = entries.len() as u32;
+                    entries.push(ChunkEntry {
+                        group: NEW,
+                        count: 0,
+                        cursor: 0,
+                    });
+                    new.push((entry, key, *material));
+                    entry
+                })
+            }
+        };
+        let set = &mut self.recent[set];
+        *set = [Some((key, entry)), set[0]];
+        entry
+    }
+
+    /// Counts the rows of each entry from the slots.
+    fn tally(&mut self) {
+        for &slot in &self.slots {
+            if slot != HIDDEN
+                && let Some(e) = self.entries.get_mut((slot & !MISSED) as usize)
+            {
+                e.count += 1;
+            }
         }
     }
 }
 
-/// One chunk of a parallel extraction: consecutive pieces of rows (whole small tables, or
-/// part of a large one), in query order.
-type Chunk<'a, 'r> = &'r [Rows<'a>];
+/// One chunk of an extraction: consecutive pieces of rows (whole small tables, or part of a
+/// large one), in query order.
+type Chunk<'a, 'r> = &'r mut [Rows<'a>];
 
-/// Both passes shared out over the [`ComputeTaskPool`] in chunks of rows, in two steps each:
+/// Both passes over table rows, shared out over the [`ComputeTaskPool`] in chunks when
+/// `parallel` (else one chunk on this thread), in two steps each:
 ///
-/// 1. Each chunk counts its rows into groups of its own. The chunks' groups are then merged
-///    in chunk order into the frame's, so a group's index is where its key first appears in
-///    query order, as on one thread, and the frame's groups are laid out into batches.
+/// 1. Each chunk counts its rows into groups of its own: the frame groups its rows' caches
+///    name, or their keys. The chunks' groups are then merged in chunk order into the frame's
+///    (a new key gets its group where it first appears in query order, as from scratch), and
+///    the frame's groups are laid out into batches.
 /// 2. Each batch's range is cut by chunk, in chunk order (the instances of a batch stay in
-///    query order), and each chunk writes its instances into its own disjoint sub-slices.
-fn extract_parallel(
+///    query order), and each chunk writes its instances into its own disjoint sub-slices and
+///    the group of each row it grouped by key into the row's cache.
+fn extract_tables(
     batches: &mut RenderBatches,
     frustum: Option<&Frustum>,
     meshes: Option<&Assets<MeshData>>,
-    tables: &[Rows<'_>],
+    tables: Vec<Rows<'_>>,
+    parallel: bool,
 ) {
     let pool = ComputeTaskPool::get_or_init(TaskPool::default);
     let threads = pool.thread_num().max(1);
     let total: usize = tables.iter().map(Rows::len).sum();
-    let chunk_rows = total
-        .div_ceil(threads * CHUNKS_PER_THREAD)
-        .max(CHUNK_MIN_ROWS);
+    let chunk_rows = if parallel {
+        total
+            .div_ceil(threads * CHUNKS_PER_THREAD)
+            .max(CHUNK_MIN_ROWS)
+    } else {
+        total.max(1)
+    };
 
-    // Every mesh's bounding sphere, read by all chunks (mesh indices are never reused, so
-    // this is what the lazy per-mesh table of one thread would hold).
+    // Every mesh's bounding sphere, read by all chunks (mesh indices are never reused).
     let mut spheres = std::mem::take(&mut batches.spheres);
     spheres.clear();
     for (handle, data) in meshes.into_iter().flat_map(|m| m.iter()) {
@@ -663,63 +954,91 @@ fn extract_parallel(
         }
         spheres[index] = Some(Some(BoundingSphere::of(&data.bounds)));
     }
+    let mut infos = std::mem::take(&mut batches.infos);
+    infos.clear();
+    infos.extend(batches.groups.entries.iter().map(|e| {
+        GroupInfo {
+            layer: e.0.layer,
+            mirrored: e.0.mirrored,
+            sphere: spheres
+                .get(e.0.mesh.index() as usize)
+                .copied()
+                .flatten()
+                .flatten(),
+        }
+    }));
 
     // Pieces of at most `chunk_rows`, gathered into chunks of at least `chunk_rows`.
-    let pieces: Vec<Rows<'_>> = tables
-        .iter()
-        .flat_map(|table| table.pieces(chunk_rows))
-        .collect();
+    let mut pieces: Vec<Rows<'_>> = Vec::new();
+    for table in tables {
+        table.cut(chunk_rows, &mut pieces);
+    }
     let mut chunks: Vec<Chunk<'_, '_>> = Vec::new();
-    let mut first = 0;
-    let mut rows = 0;
-    for (i, piece) in pieces.iter().enumerate() {
-        rows += piece.len();
-        if rows >= chunk_rows || i + 1 == pieces.len() {
-            chunks.push(&pieces[first..=i]);
-            first = i + 1;
-            rows = 0;
+    let mut rest = &mut pieces[..];
+    while !rest.is_empty() {
+        let mut rows = 0;
+        let mut n = 0;
+        while n < rest.len() && rows < chunk_rows {
+            rows += rest[n].len();
+            n += 1;
         }
+        let (chunk, tail) = std::mem::take(&mut rest).split_at_mut(n);
+        chunks.push(chunk);
+        rest = tail;
     }
 
     // 1. Count, each chunk into its own groups.
     let mut locals = std::mem::take(&mut batches.chunks);
     if locals.len() < chunks.len() {
-        locals.resize_with(chunks.len(), Groups::default);
+        locals.resize_with(chunks.len(), ChunkGroups::default);
     }
-    let spheres_ref = &spheres[..];
+    let frame = FrameGroups {
+        groups: &batches.groups,
+        infos: &infos,
+        spheres: &spheres,
+        frustum,
+        epoch: batches.epoch,
+    };
     share_out(
         pool,
-        chunks.iter().zip(locals.iter_mut()).collect(),
-        |(chunk, groups)| {
-            groups.clear();
-            for piece in chunk.iter() {
-                piece.count(groups, frustum, spheres_ref);
+        chunks.iter_mut().zip(locals.iter_mut()).collect(),
+        |(chunk, local)| {
+            local.clear();
+            for piece in chunk.iter_mut() {
+                piece.assign(local, &frame);
             }
+            local.tally();
         },
     );
     let locals_used = &mut locals[..chunks.len()];
-    // Merge in chunk order: each local group learns its frame group (`.3` holds it for now).
+    // Merge in chunk order: each new key gets its frame group.
+    batches.reused = 0;
     for local in locals_used.iter_mut() {
-        for e in &mut local.entries {
-            let group = batches.groups.group_of(e.0, &e.1);
-            if let Some(g) = batches.groups.entries.get_mut(group as usize) {
-                g.2 += e.2;
+        batches.reused += local.reused;
+        for &(entry, key, material) in &local.new {
+            let group = batches.groups.group_of(key, &material);
+            if let Some(e) = local.entries.get_mut(entry as usize) {
+                e.group = group;
             }
-            e.3 = group;
+        }
+        for e in &local.entries {
+            if let Some(g) = batches.groups.entries.get_mut(e.group as usize) {
+                g.2 += e.count;
+            }
         }
     }
     batches.layout();
-    // Each local group's first instance: its frame group's cursor, in chunk order.
+    // Each chunk entry's first instance: its frame group's cursor, in chunk order.
     let mut ranges: Vec<(u32, usize, usize)> = Vec::new();
     for (c, local) in locals_used.iter_mut().enumerate() {
         for (i, e) in local.entries.iter_mut().enumerate() {
-            let Some(g) = batches.groups.entries.get_mut(e.3 as usize) else {
-                e.2 = 0;
+            let Some(g) = batches.groups.entries.get_mut(e.group as usize) else {
+                e.count = 0;
                 continue;
             };
-            e.3 = g.3;
-            g.3 += e.2;
-            ranges.push((e.3, c, i));
+            e.cursor = g.3;
+            g.3 += e.count;
+            ranges.push((e.cursor, c, i));
         }
     }
     ranges.sort_unstable();
@@ -732,7 +1051,7 @@ fn extract_parallel(
     let mut rest = &mut batches.instances[..];
     let mut at = 0u32;
     for &(start, c, i) in &ranges {
-        let len = locals_used[c].entries[i].2;
+        let len = locals_used[c].entries[i].count;
         // The ranges tile the instances from 0, in order: `start == at` always.
         if start != at {
             break;
@@ -747,24 +1066,41 @@ fn extract_parallel(
         rest = tail;
         at = start + len;
     }
+    let epoch = batches.epoch;
     share_out(
         pool,
         chunks
-            .iter()
+            .iter_mut()
             .zip(locals_used.iter())
             .zip(outs.iter_mut())
             .collect(),
-        |((chunk, groups), outs)| {
-            let globals = chunk.iter().flat_map(|piece| piece.globals);
-            for (global, &slot) in globals.zip(&groups.slots) {
-                if let Some(dst) = outs.get_mut(slot as usize).and_then(Iterator::next) {
-                    *dst = InstanceData::from_global(global);
+        |((chunk, local), outs)| {
+            let mut slots = local.slots.iter();
+            for piece in chunk.iter_mut() {
+                let rows = piece.globals.iter().zip(piece.caches.iter_mut());
+                for ((global, cache), &slot) in rows.zip(&mut slots) {
+                    if slot == HIDDEN {
+                        continue;
+                    }
+                    let entry = slot & !MISSED;
+                    if let Some(dst) = outs.get_mut(entry as usize).and_then(Iterator::next) {
+                        *dst = InstanceData::from_global(global);
+                    }
+                    if slot & MISSED != 0
+                        && let Some(e) = local.entries.get(entry as usize)
+                    {
+                        *cache = DrawGroupCache {
+                            epoch,
+                            group: e.group,
+                        };
+                    }
                 }
             }
         },
     );
     batches.chunks = locals;
     batches.spheres = spheres;
+    batches.infos = infos;
 }
 
 /// Runs `work` on every item, shared out over the calling thread and up to
@@ -961,6 +1297,27 @@ pub(super) mod tests {
         extract(batches, stats, cameras, meshes, drawables, usize::MAX);
     }
 
+    /// Every entity grouped by its key from scratch, on one thread: what the cached paths
+    /// must match.
+    fn extract_reference(
+        mut batches: ResMut<RenderBatches>,
+        mut stats: ResMut<FrameStats>,
+        cameras: Query<&CameraView, With<Camera>>,
+        meshes: Option<Res<Assets<MeshData>>>,
+        drawables: DrawableQuery,
+    ) {
+        let camera = cameras.iter().next().copied();
+        batches.begin(camera);
+        let frustum = camera.map(|view| Frustum::from_clip_from_world(view.clip_from_world));
+        extract_by_key(
+            &mut batches,
+            frustum.as_ref(),
+            meshes.as_deref(),
+            &drawables,
+        );
+        stats.instances = batches.instances.len() as u32;
+    }
+
     /// Runs `system` with `batches` as the world's [`RenderBatches`] and gives them back.
     fn run_with<M>(
         world: &mut World,
@@ -1082,5 +1439,206 @@ pub(super) mod tests {
                 }
             }
         }
+    }
+
+    /// A frame's changes for [`cached_groups_match_grouping_from_scratch`]: every way an
+    /// entity's group can change, or its cache go stale, while it is drawn, hidden or culled.
+    fn change_frame(world: &mut World, meshes: &[Handle<MeshData>], frame: usize) {
+        let entities: Vec<Entity> = world
+            .query_filtered::<Entity, With<Mesh>>()
+            .iter(world)
+            .collect();
+        for (i, entity) in entities.into_iter().enumerate() {
+            let mut e = world.entity_mut(entity);
+            match (i * 7 + frame * 3) % 41 {
+                // A new material (a group the frame may not have yet).
+                0 => e.get_mut::<Material>().unwrap().c_d = 0.01 * (frame % 5) as f32,
+                // Another mesh.
+                1 => {
+                    e.insert(Mesh::new(meshes[(i + frame) % meshes.len()]));
+                }
+                // The same material written again (changed, but the same group).
+                2 => {
+                    let same = *e.get::<Material>().unwrap();
+                    *e.get_mut::<Material>().unwrap() = same;
+                }
+                // The winding flips, Mesh and Material untouched.
+                3 => {
+                    let g = *e.get::<GlobalTransform>().unwrap();
+                    let flip = Mat4::from_scale(Vec3::new(-1.0, 1.0, 1.0));
+                    e.insert(GlobalTransform::from_matrix(g.to_matrix() * flip));
+                }
+                // The layer changes (the entity moves table, its cache with it).
+                4 => {
+                    if e.contains::<CockpitLayer>() {
+                        e.remove::<CockpitLayer>();
+                    } else {
+                        e.insert(CockpitLayer);
+                    }
+                }
+                // Hidden, its material changed while hidden, shown again later.
+                5 => {
+                    e.insert(Visibility::Hidden);
+                    e.get_mut::<Material>().unwrap().c_s = 0.3;
+                }
+                6 | 7 => {
+                    e.insert(Visibility::Visible);
+                }
+                // Out of view with a new material, back in view later.
+                8 => {
+                    e.insert(GlobalTransform::from_translation(Vec3::new(
+                        900.0, 0.0, 10.0,
+                    )));
+                    e.get_mut::<Material>().unwrap().c_a = 0.2 + 0.01 * (frame % 3) as f32;
+                }
+                9 | 10 => {
+                    let back = Vec3::new((i % 9) as f32 - 4.0, 0.0, 12.0);
+                    e.insert(GlobalTransform::from_translation(back));
+                }
+                11 => e.despawn(),
+                _ => {}
+            }
+        }
+        // New entities, and on some frames a burst of one-off materials that leaves many
+        // empty groups behind it (the next frame forgets them and the groups move).
+        let burst = if frame % 4 == 1 { 200 } else { 20 };
+        for k in 0..burst {
+            world.spawn((
+                Mesh::new(meshes[k % meshes.len()]),
+                Material {
+                    c_g: if burst > 20 { k as f32 * 1e-3 } else { 0.5 },
+                    ..Material::default()
+                },
+                GlobalTransform::from_translation(Vec3::new((k % 9) as f32 - 4.0, 1.0, 15.0)),
+            ));
+        }
+        if frame % 4 == 2 {
+            let burst: Vec<Entity> = world
+                .query::<(Entity, &Material)>()
+                .iter(world)
+                .filter(|(_, m)| m.c_g != 0.5 && m.c_g < 0.3)
+                .map(|(e, _)| e)
+                .collect();
+            for e in burst {
+                world.despawn(e);
+            }
+        }
+    }
+
+    /// The cached paths (in chunks on the pool, and on one thread) against grouping every
+    /// entity from scratch, over frames that change every input of a group.
+    fn cached_groups_match_grouping_from_scratch(parallel: bool) {
+        let mut world = World::new();
+        let mut assets = Assets::<MeshData>::default();
+        let meshes: Vec<_> = (0..3)
+            .map(|_| {
+                assets.add(MeshData::bounds_only(Aabb {
+                    min: [-0.5; 3],
+                    max: [0.5; 3],
+                }))
+            })
+            .collect();
+        world.insert_resource(assets);
+        spawn_camera_at_origin(&mut world);
+        let n = if parallel {
+            2 * PARALLEL_MIN_DRAWABLES
+        } else {
+            3000
+        };
+        for i in 0..n {
+            world.spawn((
+                Mesh::new(meshes[i % 3]),
+                Material {
+                    c_d: [0.2, 0.5][i % 2],
+                    ..Material::default()
+                },
+                GlobalTransform::from_translation(Vec3::new(
+                    (i % 9) as f32 - 4.0,
+                    (i % 5) as f32 - 2.0,
+                    10.0 + i as f32 * 1e-3,
+                )),
+            ));
+        }
+        let (mut cached, mut reference) = (RenderBatches::default(), RenderBatches::default());
+        let (mut reused_all, mut moved) = (false, 0);
+        for frame in 0..12 {
+            let epoch = cached.epoch;
+            cached = if parallel {
+                run_with(&mut world, cached, extract_render_batches)
+            } else {
+                run_with(&mut world, cached, extract_sequential)
+            };
+            reference = run_with(&mut world, reference, extract_reference);
+            assert_eq!(cached.chunks.len() > 1, parallel, "frame {frame}: chunks");
+            assert!(
+                cached.batches == reference.batches,
+                "frame {frame}: batches"
+            );
+            assert!(
+                cached.instances == reference.instances,
+                "frame {frame}: instances"
+            );
+            let drawn = cached.instances.len() as u32;
+            if frame == 0 || cached.epoch != epoch {
+                // Nothing cached yet, or the groups moved (the one-off groups forgotten).
+                moved += usize::from(frame > 0);
+                assert_eq!(cached.reused, 0, "frame {frame}: no cache names a group");
+            } else if frame % 3 == 0 {
+                // A frame with no changes: every drawn entity takes its cached group.
+                assert_eq!(cached.reused, drawn, "frame {frame}: every group reused");
+                reused_all = true;
+            } else {
+                assert!(
+                    cached.reused > drawn / 2 && cached.reused < drawn,
+                    "frame {frame}: most, not all, reused ({} of {drawn})",
+                    cached.reused
+                );
+            }
+            if frame % 3 != 2 {
+                change_frame(&mut world, &meshes, frame);
+            }
+        }
+        assert!(moved > 0, "the groups moved at least once");
+        assert!(reused_all, "a frame after no changes reuses every group");
+    }
+
+    #[test]
+    fn cached_groups_in_chunks_match_grouping_from_scratch() {
+        cached_groups_match_grouping_from_scratch(true);
+    }
+
+    #[test]
+    fn cached_groups_on_one_thread_match_grouping_from_scratch() {
+        cached_groups_match_grouping_from_scratch(false);
+    }
+
+    #[test]
+    fn a_new_set_of_batches_ignores_the_caches_of_the_old_one() {
+        let mut world = World::new();
+        let meshes = mesh_handles(2);
+        for i in 0..50 {
+            world.spawn((Mesh::new(meshes[i % 2]), GlobalTransform::IDENTITY));
+        }
+        let first = run_with(&mut world, RenderBatches::default(), extract_render_batches);
+        let first = run_with(&mut world, first, extract_render_batches);
+        assert_eq!(first.reused, 50);
+        // A fresh set whose groups start in another order: the old caches would misplace.
+        world.spawn((Mesh::new(meshes[1]), GlobalTransform::IDENTITY));
+        let mut fresh = RenderBatches::default();
+        fresh.groups.group_of(
+            BatchKey {
+                layer: RenderLayer::World,
+                mirrored: false,
+                mesh: meshes[1],
+                submesh: None,
+                material: Material::default().key(),
+            },
+            &Material::default(),
+        );
+        let fresh = run_with(&mut world, fresh, extract_render_batches);
+        assert_eq!(fresh.reused, 0);
+        assert_eq!(fresh.batches[0].key.mesh, meshes[1]);
+        assert_eq!(fresh.batches[0].instances.len(), 26);
+        assert_eq!(fresh.batches[1].instances.len(), 25);
     }
 }

@@ -8,7 +8,12 @@ use glam::Vec3;
 ///
 /// Written by game code; read by [`extract_render_batches`](super::extract_render_batches).
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[require(Material, Visibility, crate::transform::Transform)]
+#[require(
+    Material,
+    Visibility,
+    crate::transform::Transform,
+    super::batch::DrawGroupCache
+)]
 pub struct Mesh {
     /// The mesh data.
     pub mesh: Handle<MeshData>,

@@ -38,7 +38,7 @@ mod surface;
 mod texture;
 
 pub use batch::{
-    Batch, BatchKey, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
+    Batch, BatchKey, DrawGroupCache, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
     extract_render_batches,
 };
 pub use components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
