@@ -41,13 +41,30 @@ fn batching_bench_scene_uploads_every_instance_in_ten_batches_each_frame() -> Re
         scene.renderer().instance_capacity() >= INSTANCES as u64,
         "the instance buffer holds them all"
     );
-    let after = &scene.world().resource::<RenderBatches>().instances;
+    // From its second frame on, the renderer has the instances computed straight into its
+    // buffer's staging memory: nothing is packed on the CPU.
+    let batches = scene.world().resource::<RenderBatches>();
+    assert!(
+        batches.instances.is_empty(),
+        "not packed into RenderBatches"
+    );
+    assert_eq!(batches.instance_count(), INSTANCES);
+    let on_gpu = scene.renderer().read_back_instances(INSTANCES)?;
     let moved = before
         .iter()
-        .zip(after)
+        .zip(&on_gpu)
         .filter(|(a, b)| a.world_from_local != b.world_from_local)
         .count();
     assert_eq!(moved, INSTANCES, "every transform changes between frames");
+    // The same frame packed on the CPU, as without a renderer: the same instances, in the
+    // same places.
+    let packed = scene.packed_again();
+    assert_eq!(packed.len(), INSTANCES);
+    let first_wrong = packed.iter().zip(&on_gpu).position(|(a, b)| a != b);
+    assert_eq!(
+        first_wrong, None,
+        "the instance written straight into the GPU buffer that differs from packing"
+    );
     scene.floor()?;
     Ok(())
 }

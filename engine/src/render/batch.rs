@@ -124,8 +124,14 @@ impl Hasher for FxHasher {
 pub struct RenderBatches {
     /// The batches, world layer first, then cockpit; each range is contiguous.
     pub batches: Vec<Batch>,
-    /// Every instance, batch after batch.
+    /// Every instance, batch after batch — except in a frame whose instances extraction wrote
+    /// straight into a renderer's GPU buffer (a [`Renderer`](super::Renderer) asks for that
+    /// from its first prepared frame on, unless [`Self::keep_instances`]): then it is empty,
+    /// and [`Self::instance_count`] says how many there are.
     pub instances: Vec<InstanceData>,
+    /// Always pack the instances into [`Self::instances`] (for a tool that reads them), even
+    /// when a renderer offers its GPU buffer; the renderer then uploads them from there.
+    pub keep_instances: bool,
     /// The camera the frame is seen from (the first [`Camera`]); `None`: nothing is drawn.
     pub camera: Option<CameraView>,
     groups: Groups,
@@ -139,6 +145,59 @@ pub struct RenderBatches {
     epoch: u32,
     /// Rows of the last frame that took their group from their cache.
     pub(crate) reused: u32,
+    /// Instances this frame.
+    count: u32,
+    /// The renderer (its [`InstanceSink::id`]) into whose GPU buffer extraction wrote this
+    /// frame's instances; `None`: they are in [`Self::instances`].
+    pub(crate) uploaded_to: Option<u64>,
+    /// Where extraction writes the instances instead of [`Self::instances`], when it can.
+    #[cfg(feature = "render")]
+    pub(crate) sink: Option<Box<dyn InstanceSink>>,
+}
+
+/// Bytes of one [`InstanceData`].
+#[cfg(feature = "render")]
+pub(crate) const INSTANCE_BYTES: usize = size_of::<InstanceData>();
+
+/// A place for one instance in a renderer's staging memory for its instance buffer.
+#[cfg(feature = "render")]
+pub(crate) type InstanceStaging<'a> = Option<wgpu::WriteOnly<'a, [u8; INSTANCE_BYTES]>>;
+
+/// A renderer's instance buffer, offered to extraction so that the instances are computed
+/// straight into the memory the GPU copies them from (no copy of the whole frame's instances
+/// from [`RenderBatches::instances`]).
+#[cfg(feature = "render")]
+pub(crate) trait InstanceSink: Send + Sync + std::fmt::Debug {
+    /// The renderer's identity (see [`RenderBatches::uploaded_to`]).
+    fn id(&self) -> u64;
+    /// Whether the renderer still exists.
+    fn is_alive(&self) -> bool;
+    /// Queues a write of `count` instances at the start of the instance buffer (grown when
+    /// too small), calling `fill` with one place per instance to write them into. `false`
+    /// when it cannot (the renderer is gone, the device lost): `fill` was not called.
+    fn write(&self, count: usize, fill: &mut dyn FnMut(&mut [InstanceStaging<'_>])) -> bool;
+}
+
+/// Where the write pass puts one instance.
+trait InstanceSlot: Send {
+    fn put(&mut self, data: InstanceData);
+}
+
+impl InstanceSlot for InstanceData {
+    #[inline(always)]
+    fn put(&mut self, data: InstanceData) {
+        *self = data;
+    }
+}
+
+#[cfg(feature = "render")]
+impl InstanceSlot for InstanceStaging<'_> {
+    #[inline(always)]
+    fn put(&mut self, data: InstanceData) {
+        if let Some(place) = self.take() {
+            place.write(bytemuck::cast(data));
+        }
+    }
 }
 
 #[derive(Debug, Default)]
@@ -270,6 +329,7 @@ impl RenderBatches {
     /// groups' indices then move, and every entity's cached group is forgotten with them.
     pub fn begin(&mut self, camera: Option<CameraView>) {
         self.camera = camera;
+        self.uploaded_to = None;
         if self.epoch == 0 {
             self.epoch = next_epoch();
         }
@@ -301,6 +361,19 @@ impl RenderBatches {
     /// Lays the groups out, world layer first: fills [`Self::batches`] and sizes
     /// [`Self::instances`] (keeping its allocation).
     pub fn layout(&mut self) {
+        self.layout_groups();
+        self.instances
+            .resize(self.count as usize, bytemuck::Zeroable::zeroed());
+    }
+
+    /// Instances this frame: the length of [`Self::instances`], unless extraction wrote them
+    /// straight into a renderer's GPU buffer.
+    pub fn instance_count(&self) -> usize {
+        self.count as usize
+    }
+
+    /// [`Self::layout`] without sizing [`Self::instances`].
+    fn layout_groups(&mut self) {
         self.batches.clear();
         let mut next = 0u32;
         for layer in [RenderLayer::World, RenderLayer::Cockpit] {
@@ -317,8 +390,7 @@ impl RenderBatches {
                 next += e.2;
             }
         }
-        self.instances
-            .resize(next as usize, bytemuck::Zeroable::zeroed());
+        self.count = next;
     }
 
     /// Writes the instance data of the drawables counted, in the same order, straight into
@@ -557,7 +629,7 @@ fn extract(
         Err(_) => extract_by_key(&mut batches, frustum.as_ref(), meshes, &drawables),
     }
     stats.batches = batches.batches.len() as u32;
-    stats.instances = batches.instances.len() as u32;
+    stats.instances = batches.instance_count() as u32;
     stats.extract = start.elapsed();
 }
 
@@ -1027,7 +1099,7 @@ fn extract_tables(
             }
         }
     }
-    batches.layout();
+    batches.layout_groups();
     // Each chunk entry's first instance: its frame group's cursor, in chunk order.
     let mut ranges: Vec<(u32, usize, usize)> = Vec::new();
     for (c, local) in locals_used.iter_mut().enumerate() {
@@ -1043,16 +1115,59 @@ fn extract_tables(
     }
     ranges.sort_unstable();
 
-    // 2. Write, each chunk into its own sub-slices of the instances.
-    let mut outs: Vec<Vec<std::slice::IterMut<'_, InstanceData>>> = locals_used
+    // 2. Write, each chunk into its own sub-slices of the instances: straight into the
+    //    renderer's staging memory when it offers it, else into `instances`.
+    let epoch = batches.epoch;
+    let count = batches.count as usize;
+    let locals_used = &*locals_used;
+    #[cfg(feature = "render")]
+    if let Some(sink) = batches.sink.as_deref().filter(|_| !batches.keep_instances) {
+        let written = sink.write(count, &mut |places| {
+            write_instances(pool, places, &mut chunks, locals_used, &ranges, epoch);
+        });
+        if written {
+            batches.uploaded_to = Some(sink.id());
+            batches.instances.clear();
+        }
+    }
+    if batches.uploaded_to.is_none() {
+        batches
+            .instances
+            .resize(count, bytemuck::Zeroable::zeroed());
+        write_instances(
+            pool,
+            &mut batches.instances,
+            &mut chunks,
+            locals_used,
+            &ranges,
+            epoch,
+        );
+    }
+    batches.chunks = locals;
+    batches.spheres = spheres;
+    batches.infos = infos;
+}
+
+/// The write pass: cuts `places` by chunk entry (`ranges`, which tile it in order), then each
+/// chunk writes the instance data of its drawn rows into its entries' places, in row order,
+/// and the group of each row it grouped by key into the row's cache.
+fn write_instances<S: InstanceSlot>(
+    pool: &TaskPool,
+    places: &mut [S],
+    chunks: &mut [Chunk<'_, '_>],
+    locals: &[ChunkGroups],
+    ranges: &[(u32, usize, usize)],
+    epoch: u32,
+) {
+    let mut outs: Vec<Vec<std::slice::IterMut<'_, S>>> = locals
         .iter()
         .map(|local| local.entries.iter().map(|_| [].iter_mut()).collect())
         .collect();
-    let mut rest = &mut batches.instances[..];
+    let mut rest = places;
     let mut at = 0u32;
-    for &(start, c, i) in &ranges {
-        let len = locals_used[c].entries[i].count;
-        // The ranges tile the instances from 0, in order: `start == at` always.
+    for &(start, c, i) in ranges {
+        let len = locals[c].entries[i].count;
+        // The ranges tile the places from 0, in order: `start == at` always.
         if start != at {
             break;
         }
@@ -1066,25 +1181,25 @@ fn extract_tables(
         rest = tail;
         at = start + len;
     }
-    let epoch = batches.epoch;
     share_out(
         pool,
         chunks
             .iter_mut()
-            .zip(locals_used.iter())
+            .zip(locals.iter())
             .zip(outs.iter_mut())
             .collect(),
         |((chunk, local), outs)| {
             let mut slots = local.slots.iter();
             for piece in chunk.iter_mut() {
-                let rows = piece.globals.iter().zip(piece.caches.iter_mut());
+                let len = piece.len();
+                let rows = piece.globals.iter().zip(piece.caches.iter_mut()).take(len);
                 for ((global, cache), &slot) in rows.zip(&mut slots) {
                     if slot == HIDDEN {
                         continue;
                     }
                     let entry = slot & !MISSED;
-                    if let Some(dst) = outs.get_mut(entry as usize).and_then(Iterator::next) {
-                        *dst = InstanceData::from_global(global);
+                    if let Some(place) = outs.get_mut(entry as usize).and_then(Iterator::next) {
+                        place.put(InstanceData::from_global(global));
                     }
                     if slot & MISSED != 0
                         && let Some(e) = local.entries.get(entry as usize)
@@ -1098,9 +1213,6 @@ fn extract_tables(
             }
         },
     );
-    batches.chunks = locals;
-    batches.spheres = spheres;
-    batches.infos = infos;
 }
 
 /// Runs `work` on every item, shared out over the calling thread and up to

@@ -37,7 +37,20 @@ impl<T: bytemuck::Pod> GrowBuffer<T> {
         data: &[T],
         max_elements: u64,
     ) -> Option<&wgpu::Buffer> {
-        let count = data.len() as u64;
+        let buffer = self.reserve(device, data.len() as u64, max_elements)?;
+        write_bytes(queue, buffer, bytemuck::cast_slice(data));
+        Some(buffer)
+    }
+
+    /// The buffer, first replaced with one of the next power of two elements (at least
+    /// `min_capacity`, at most `max_elements`) when it holds fewer than `count`. `None` when
+    /// `count` is 0.
+    pub(crate) fn reserve(
+        &mut self,
+        device: &wgpu::Device,
+        count: u64,
+        max_elements: u64,
+    ) -> Option<&wgpu::Buffer> {
         if count == 0 {
             return None;
         }
@@ -54,9 +67,7 @@ impl<T: bytemuck::Pod> GrowBuffer<T> {
             }));
             self.capacity = capacity;
         }
-        let buffer = self.buffer.as_ref()?;
-        write_bytes(queue, buffer, bytemuck::cast_slice(data));
-        Some(buffer)
+        self.buffer.as_ref()
     }
 
     /// The buffer, once a write has created it.

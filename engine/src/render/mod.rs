@@ -27,6 +27,8 @@ mod grow_buffer;
 #[cfg(feature = "render")]
 mod heap;
 #[cfg(feature = "render")]
+mod instance_upload;
+#[cfg(feature = "render")]
 pub mod passes;
 #[cfg(feature = "render")]
 mod pipeline;

@@ -16,6 +16,9 @@ use super::context::GpuContext;
 use super::error::RenderError;
 use super::gpu_mesh::GpuMesh;
 use super::grow_buffer::GrowBuffer;
+use super::instance_upload::{
+    InstanceBuffer, InstanceUpload, SharedInstances, lock, next_renderer_id,
+};
 use super::passes::{self, ColorTarget, DrawItem, PassInputs};
 use super::pipeline::{
     DEPTH_FORMAT, FrameUniform, MaterialUniform, PipelineKey, Pipelines, default_shader_dir,
@@ -32,6 +35,7 @@ use crate::sprite::SpriteBatches;
 use bevy_ecs::world::World;
 use std::collections::{HashMap, HashSet};
 use std::path::PathBuf;
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 /// Frames between two sweeps of GPU assets that were not drawn (at most; no sweep runs while
@@ -144,7 +148,11 @@ pub struct Renderer {
     /// that released CPU copies (their staging buffers are gone by the next frame; the
     /// driver's work for the new assets frees more in the frames after).
     trim_heap: u8,
-    instances: GrowBuffer<InstanceData>,
+    /// The instance buffer, shared with the [`InstanceUpload`] sink this renderer gives the
+    /// world's [`RenderBatches`].
+    instances: SharedInstances,
+    /// This renderer's identity (see [`RenderBatches::uploaded_to`]).
+    id: u64,
     targets: Option<FrameTargets>,
     /// Sprites and particles: pipelines, instances, texture bind groups (textures are
     /// `textures`, shared with materials).
@@ -263,7 +271,16 @@ impl Renderer {
             warned_released: HashSet::new(),
             pending_meshes: Vec::new(),
             pending_textures: Vec::new(),
-            instances: GrowBuffer::new("instance buffer", wgpu::BufferUsages::VERTEX, 64),
+            instances: Arc::new(Mutex::new(InstanceBuffer {
+                // COPY_SRC: `read_back_instances`.
+                grow: GrowBuffer::new(
+                    "instance buffer",
+                    wgpu::BufferUsages::VERTEX | wgpu::BufferUsages::COPY_SRC,
+                    64,
+                ),
+                unprepared: false,
+            })),
+            id: next_renderer_id(),
             targets: None,
             sprites,
             reported_generation: 0,
@@ -289,9 +306,21 @@ impl Renderer {
         &self.pipelines.errors
     }
 
+    /// The first `count` instances of the instance buffer, read back from the GPU (blocks
+    /// until every submitted frame is done): what the last prepared frame drew with, for tests
+    /// and tools. Submit the prepared frame first (its writes happen at the next submit; this
+    /// call submits one of its own, which carries them).
+    pub fn read_back_instances(&self, count: usize) -> Result<Vec<InstanceData>, RenderError> {
+        let Some(buffer) = lock(&self.instances).grow.buffer().cloned() else {
+            return Ok(Vec::new());
+        };
+        let count = count.min((buffer.size() / size_of::<InstanceData>() as u64) as usize);
+        super::instance_upload::read_back(&self.ctx.device, &self.ctx.queue, &buffer, count)
+    }
+
     /// The instance buffer's capacity, in instances (it only grows).
     pub fn instance_capacity(&self) -> u64 {
-        self.instances.capacity()
+        lock(&self.instances).grow.capacity()
     }
 
     /// The terrain's GPU bytes (heights and maps) and its patch instance buffer capacity
@@ -410,14 +439,27 @@ impl Renderer {
                 &self.material_slots.staging,
             );
         }
-        // 4. Instances.
-        let count = batches.instances.len() as u64;
-        self.instances.write(
-            &self.ctx.device,
-            &self.ctx.queue,
-            &batches.instances,
-            u64::MAX,
-        );
+        // 4. Instances: already in the instance buffer when extraction wrote them into it;
+        //    else uploaded from `RenderBatches::instances`.
+        let count = batches.instance_count() as u64;
+        lock(&self.instances).unprepared = false;
+        match batches.uploaded_to {
+            Some(id) if id == self.id => {}
+            None => {
+                lock(&self.instances).grow.write(
+                    &self.ctx.device,
+                    &self.ctx.queue,
+                    &batches.instances,
+                    u64::MAX,
+                );
+            }
+            // Into another renderer's buffer: extract again, into `instances`, for this one.
+            Some(_) => self.extract_into_instances(world),
+        }
+        self.offer_instance_buffer(world);
+        let Some(batches) = world.get_resource::<RenderBatches>() else {
+            return Err(RenderError::MissingRenderPlugin);
+        };
         self.sprites.prepare(
             &self.ctx.device,
             &self.ctx.queue,
@@ -434,6 +476,45 @@ impl Renderer {
             stats.prepare = elapsed;
         }
         Ok(prepared)
+    }
+
+    /// Offers this renderer's instance buffer to the world's [`RenderBatches`], so the next
+    /// extraction computes the instances straight into its staging memory. The first renderer
+    /// to offer keeps it while it lives; another renderer drawing the same world extracts
+    /// again for itself (see [`Self::extract_into_instances`]).
+    fn offer_instance_buffer(&self, world: &mut World) {
+        let Some(mut batches) = world.get_resource_mut::<RenderBatches>() else {
+            return;
+        };
+        if batches.sink.as_ref().is_some_and(|sink| sink.is_alive()) {
+            return;
+        }
+        batches.sink = Some(Box::new(InstanceUpload {
+            id: self.id,
+            device: self.ctx.device.clone(),
+            queue: self.ctx.queue.clone(),
+            instances: Arc::downgrade(&self.instances),
+        }));
+    }
+
+    /// This frame's instances went into another renderer's buffer: extracts them again into
+    /// [`RenderBatches::instances`] (the other renderer's sink set aside) and uploads them.
+    fn extract_into_instances(&mut self, world: &mut World) {
+        let sink = world
+            .get_resource_mut::<RenderBatches>()
+            .and_then(|mut batches| batches.sink.take());
+        if let Err(e) = world.run_system_cached(super::batch::extract_render_batches) {
+            log::error!("extracting the frame again for a second renderer: {e}");
+        }
+        if let Some(mut batches) = world.get_resource_mut::<RenderBatches>() {
+            batches.sink = sink;
+            lock(&self.instances).grow.write(
+                &self.ctx.device,
+                &self.ctx.queue,
+                &batches.instances,
+                u64::MAX,
+            );
+        }
     }
 
     /// Prepares this frame (see [`Self::prepare`]) and records it into `encoder`, drawing into
@@ -507,7 +588,8 @@ impl Renderer {
             return Err(RenderError::MissingRenderPlugin);
         };
         let stride = self.material_slots.stride as usize;
-        let count = batches.instances.len() as u64;
+        let count = batches.instance_count() as u64;
+        let instance_buffer = lock(&self.instances).grow.buffer().cloned();
 
         // Encode.
         let encode_start = Instant::now();
@@ -557,7 +639,7 @@ impl Renderer {
         let inputs = PassInputs {
             frame: &self.frame_bind_group,
             constants: &self.material_slots.bind_group,
-            instances: self.instances.buffer().filter(|_| count > 0),
+            instances: instance_buffer.as_ref().filter(|_| count > 0),
             one_draw_per_instance: self.config.one_draw_per_instance,
         };
         let targets = self
