@@ -66,9 +66,6 @@ struct InstanceIn {
     @location(5) world_from_local_1: vec4<f32>,
     @location(6) world_from_local_2: vec4<f32>,
     @location(7) world_from_local_3: vec4<f32>,
-    @location(8) normal_from_local_0: vec4<f32>,
-    @location(9) normal_from_local_1: vec4<f32>,
-    @location(10) normal_from_local_2: vec4<f32>,
 }
 
 struct VertexOut {
@@ -99,6 +96,21 @@ fn perturbed_normal(n: vec3<f32>, tangent: vec3<f32>, texel: vec3<f32>) -> vec3<
     return select(n, normalize(bent), usable);
 }
 
+// The normal matrix of a world matrix up to a positive factor (the normal is normalised
+// after): the cofactor matrix of its upper 3×3 — the inverse-transpose times the determinant —
+// negated when the determinant is negative (a mirroring transform). The axes are first scaled
+// by the longest one's length so the products stay in range for very large and very small
+// scales; a squashed (singular) axis still gives the faces that keep an area their normal.
+fn normal_matrix(m: mat4x4<f32>) -> mat3x3<f32> {
+    let longest = max(length(m[0].xyz), max(length(m[1].xyz), length(m[2].xyz)));
+    let s = select(1.0, 1.0 / longest, longest > 0.0 && longest < 3.0e38);
+    let x = m[0].xyz * s;
+    let y = m[1].xyz * s;
+    let z = m[2].xyz * s;
+    let cofactor = mat3x3<f32>(cross(y, z), cross(z, x), cross(x, y));
+    return cofactor * select(1.0, -1.0, dot(x, cofactor[0]) < 0.0);
+}
+
 @vertex
 fn vs_main(vertex: VertexIn, instance: InstanceIn) -> VertexOut {
     let world_from_local = mat4x4<f32>(
@@ -107,11 +119,7 @@ fn vs_main(vertex: VertexIn, instance: InstanceIn) -> VertexOut {
         instance.world_from_local_2,
         instance.world_from_local_3,
     );
-    let normal_from_local = mat3x3<f32>(
-        instance.normal_from_local_0.xyz,
-        instance.normal_from_local_1.xyz,
-        instance.normal_from_local_2.xyz,
-    );
+    let normal_from_local = normal_matrix(world_from_local);
     // dehom_1 without the division: world_from_local has no projective part (w = 1).
     let world = world_from_local * vec4<f32>(vertex.position, 1.0);
     var out: VertexOut;

@@ -1,10 +1,11 @@
 //! Batching with its upload: 100,000 instances over 10 (mesh, material) pairs, all in view,
 //! transforms changing every frame. Per iteration, the path a frame's instances take through
-//! the engine — the `Render` schedule (extract, frustum cull, batch, pack) and the renderer's
-//! real `prepare` (upload into its instance buffer) — against a floor that uploads the same
-//! bytes with one `write_buffer` from an already packed `Vec`. Both end with an empty `submit`
-//! and a wait for the queue, which is what carries out the queued writes. Moving the
-//! transforms between frames is not timed. Needs a GPU adapter (lavapipe works).
+//! the engine — the `Render` schedule (extract, frustum cull, batch, and the instances computed
+//! straight into the staging memory of the renderer's instance-buffer write) and the renderer's
+//! real `prepare` (the frame's other uploads) — against a floor that uploads the same bytes
+//! with one `write_buffer` from an already packed `Vec`. Both end with an empty `submit` and a
+//! wait for the queue, which is what carries out the queued writes. Moving the transforms
+//! between frames is not timed. Needs a GPU adapter (lavapipe works).
 //!
 //! Run: `cargo bench -p engine-tests --bench batching`
 use criterion::{Criterion, Throughput, criterion_group};
@@ -121,10 +122,13 @@ fn paired_summary() {
     println!("engine frame, median of each part (FrameStats):");
     println!("| part | median | per instance |\n|---|---|---|");
     println!(
-        "| extract + cull + batch + pack | {x:.3} ms | {:.1} ns |",
+        "| extract + cull + batch + instances into staging | {x:.3} ms | {:.1} ns |",
         per(x)
     );
-    println!("| prepare (upload calls) | {p:.3} ms | {:.1} ns |", per(p));
+    println!(
+        "| prepare (the other upload calls) | {p:.3} ms | {:.1} ns |",
+        per(p)
+    );
     let rest = e - x - p;
     println!(
         "| submit + wait (frame − the two) | {rest:.3} ms | {:.1} ns |",

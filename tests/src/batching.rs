@@ -3,9 +3,10 @@
 //! that checks the benchmark measures what it claims.
 //!
 //! One [`BatchingScene::frame`] is the path a frame's instances take through the engine:
-//! the `Render` schedule (extraction, frustum culling, batching, instance packing), then
-//! [`Renderer::prepare`] (the renderer's real upload into its instance buffer), then an empty
-//! `submit` and a wait for the queue. The submit is what makes the queued writes happen (and
+//! the `Render` schedule (extraction, frustum culling, batching, and — from the renderer's
+//! second frame on — the instances computed straight into the staging memory of its
+//! instance-buffer write), then [`Renderer::prepare`] (the frame's other uploads), then an
+//! empty `submit` and a wait for the queue. The submit is what makes the queued writes happen (and
 //! frees their staging memory); a drawn frame gets it from the submit of its command buffer.
 //! [`BatchingScene::floor`] is the least an upload of the same bytes can cost: one
 //! `write_buffer` of an already packed `Vec`, with the same submit and wait.
@@ -172,8 +173,8 @@ impl BatchingScene {
         }
     }
 
-    /// The engine's path: `Render` (extract, cull, batch, pack), the renderer's prepare
-    /// (upload), submit and wait.
+    /// The engine's path: `Render` (extract, cull, batch, instances into the renderer's
+    /// staging memory), the renderer's prepare (the other uploads), submit and wait.
     pub fn frame(&mut self) -> Result<PreparedFrame, RenderError> {
         let world = self.app.world_mut();
         world.run_schedule(Render);

@@ -19,31 +19,25 @@ use std::sync::{Mutex, PoisonError};
 use std::time::Instant;
 
 /// One instance as the vertex shader reads it (vertex buffer, step mode `Instance`).
-/// Same field order as `InstanceIn` in `shaders/phong.wgsl`.
+/// Same field order as `InstanceIn` in `shaders/phong.wgsl`. The shader derives the normal
+/// matrix from it (the cofactor matrix of the upper 3×3, negated for a mirroring transform:
+/// the inverse-transpose up to a positive factor, which normalising removes), so an instance
+/// is the 64 bytes of its world matrix.
 #[repr(C)]
 #[derive(Debug, Clone, Copy, PartialEq, bytemuck::Pod, bytemuck::Zeroable)]
 pub struct InstanceData {
     /// `world_from_local`, four columns.
     pub world_from_local: [[f32; 4]; 4],
-    /// The normal matrix (inverse-transpose of the upper 3×3), three columns, each padded
-    /// with a zero `w` to 16 bytes.
-    pub normal_from_local: [[f32; 4]; 3],
 }
 
-const _: () = assert!(size_of::<InstanceData>() == 112);
+const _: () = assert!(size_of::<InstanceData>() == 64);
 
 impl InstanceData {
     /// The instance data of a world transform.
     #[inline]
     pub fn from_global(global: &GlobalTransform) -> Self {
-        let n = global.normal_matrix3a();
         Self {
             world_from_local: global.to_matrix().to_cols_array_2d(),
-            normal_from_local: [
-                n.x_axis.extend(0.0).to_array(),
-                n.y_axis.extend(0.0).to_array(),
-                n.z_axis.extend(0.0).to_array(),
-            ],
         }
     }
 }

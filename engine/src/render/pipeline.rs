@@ -186,9 +186,8 @@ pub const RELOAD_POLL_INTERVAL: Duration = Duration::from_millis(250);
 
 /// Vertex attributes of [`InstanceData`]: world matrix columns at 4..=7, normal matrix
 /// columns at 8..=10.
-pub const INSTANCE_ATTRIBUTES: [wgpu::VertexAttribute; 7] = wgpu::vertex_attr_array![
-    4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4,
-    8 => Float32x4, 9 => Float32x4, 10 => Float32x4
+pub const INSTANCE_ATTRIBUTES: [wgpu::VertexAttribute; 4] = wgpu::vertex_attr_array![
+    4 => Float32x4, 5 => Float32x4, 6 => Float32x4, 7 => Float32x4
 ];
 
 /// Parses and validates WGSL with naga, on the CPU. Errors carry file, line and column.

@@ -84,8 +84,8 @@ impl GlobalTransform {
         Mat3::from(self.normal_matrix3a())
     }
 
-    /// [`Self::normal_matrix`] with 16-byte columns, as the renderer packs it (no unaligned
-    /// reloads of 12-byte columns on the way).
+    /// [`Self::normal_matrix`] with 16-byte columns (no unaligned reloads of 12-byte columns
+    /// on the way).
     #[inline]
     pub(crate) fn normal_matrix3a(&self) -> Mat3A {
         let m = self.0.matrix3;
@@ -122,7 +122,8 @@ impl GlobalTransform {
 
 /// The cofactor matrix of `m` and its determinant. The inverse-transpose is the cofactor
 /// matrix over the determinant: one set of cross products serves the determinant, the
-/// inverse and the fallback (this runs once per drawn instance per frame).
+/// inverse and the fallback (the renderer's vertex shader does the same, see
+/// `normal_matrix` in `shaders/phong.wgsl`).
 #[inline]
 fn cofactor_and_determinant(m: Mat3A) -> (Mat3A, f32) {
     let cofactor = Mat3A::from_cols(
