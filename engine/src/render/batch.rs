@@ -153,9 +153,14 @@ pub struct RenderBatches {
 #[cfg(feature = "render")]
 pub(crate) const INSTANCE_BYTES: usize = size_of::<InstanceData>();
 
-/// A place for one instance in a renderer's staging memory for its instance buffer.
+/// The staging memory of a renderer's instance-buffer write: one place per instance.
 #[cfg(feature = "render")]
-pub(crate) type InstanceStaging<'a> = Option<wgpu::WriteOnly<'a, [u8; INSTANCE_BYTES]>>;
+pub(crate) type InstanceStaging<'a> = wgpu::WriteOnly<'a, [[u8; INSTANCE_BYTES]]>;
+
+/// Instances per block of staging memory handed to a thread whole (a slice of places cannot
+/// go to another thread, an array can).
+#[cfg(feature = "render")]
+const STAGING_BLOCK: usize = 32;
 
 /// A renderer's instance buffer, offered to extraction so that the instances are computed
 /// straight into the memory the GPU copies them from (no copy of the whole frame's instances
@@ -167,31 +172,131 @@ pub(crate) trait InstanceSink: Send + Sync + std::fmt::Debug {
     /// Whether the renderer still exists.
     fn is_alive(&self) -> bool;
     /// Queues a write of `count` instances at the start of the instance buffer (grown when
-    /// too small), calling `fill` with one place per instance to write them into. `false`
-    /// when it cannot (the renderer is gone, the device lost): `fill` was not called.
-    fn write(&self, count: usize, fill: &mut dyn FnMut(&mut [InstanceStaging<'_>])) -> bool;
+    /// too small), calling `fill` with its staging memory, `count` places, to write them into.
+    /// `false` when it cannot (the renderer is gone, the device lost): `fill` was not called.
+    fn write(&self, count: usize, fill: &mut dyn FnMut(InstanceStaging<'_>)) -> bool;
 }
 
-/// Where the write pass puts one instance.
-trait InstanceSlot: Send {
+/// The places of one chunk entry, as they go to the thread that writes them.
+trait Places: Send {
+    /// What writes into them, on that thread.
+    type Cursor: Put;
+    fn cursor(self) -> Self::Cursor;
+}
+
+/// Writes one instance into the next place.
+trait Put {
     fn put(&mut self, data: InstanceData);
 }
 
-impl InstanceSlot for InstanceData {
-    #[inline(always)]
-    fn put(&mut self, data: InstanceData) {
-        *self = data;
+impl<'a> Places for std::slice::IterMut<'a, InstanceData> {
+    type Cursor = Self;
+    fn cursor(self) -> Self {
+        self
     }
 }
 
-#[cfg(feature = "render")]
-impl InstanceSlot for InstanceStaging<'_> {
+impl Put for std::slice::IterMut<'_, InstanceData> {
     #[inline(always)]
     fn put(&mut self, data: InstanceData) {
-        if let Some(place) = self.take() {
-            place.write(bytemuck::cast(data));
+        if let Some(place) = self.next() {
+            *place = data;
         }
     }
+}
+
+/// A run of staging places: whole blocks, or single places where a block is shared by two
+/// chunk entries.
+#[cfg(feature = "render")]
+enum StagingPlace<'a> {
+    Block(wgpu::WriteOnly<'a, [[u8; INSTANCE_BYTES]; STAGING_BLOCK]>),
+    One(wgpu::WriteOnly<'a, [u8; INSTANCE_BYTES]>),
+}
+
+#[cfg(feature = "render")]
+impl<'a> Places for Vec<StagingPlace<'a>> {
+    type Cursor = StagingCursor<'a>;
+    fn cursor(self) -> StagingCursor<'a> {
+        StagingCursor {
+            places: self.into_iter(),
+            block: None,
+        }
+    }
+}
+
+/// Writes through a chunk entry's staging places in order.
+#[cfg(feature = "render")]
+struct StagingCursor<'a> {
+    places: std::vec::IntoIter<StagingPlace<'a>>,
+    block: Option<wgpu::WriteOnlyIter<'a, [u8; INSTANCE_BYTES]>>,
+}
+
+#[cfg(feature = "render")]
+impl Put for StagingCursor<'_> {
+    #[inline(always)]
+    fn put(&mut self, data: InstanceData) {
+        loop {
+            if let Some(place) = self.block.as_mut().and_then(Iterator::next) {
+                place.write(bytemuck::cast(data));
+                return;
+            }
+            match self.places.next() {
+                Some(StagingPlace::Block(block)) => self.block = Some(block.into_iter()),
+                Some(StagingPlace::One(place)) => {
+                    place.write(bytemuck::cast(data));
+                    return;
+                }
+                None => return,
+            }
+        }
+    }
+}
+
+/// The staging places of each chunk entry: `staging` cut along `ranges` (which tile it in
+/// order), in whole blocks where an entry covers one.
+#[cfg(feature = "render")]
+fn staging_places<'a>(
+    staging: InstanceStaging<'a>,
+    locals: &[ChunkGroups],
+    ranges: &[(u32, usize, usize)],
+) -> Vec<Vec<Vec<StagingPlace<'a>>>> {
+    let mut outs: Vec<Vec<Vec<StagingPlace<'a>>>> = locals
+        .iter()
+        .map(|local| local.entries.iter().map(|_| Vec::new()).collect())
+        .collect();
+    let (blocks, tail) = staging.into_chunks::<STAGING_BLOCK>();
+    let (mut blocks, mut tail) = (blocks.into_iter(), tail.into_iter());
+    // The rest of a block shared by two entries.
+    let mut split: Option<wgpu::WriteOnlyIter<'a, [u8; INSTANCE_BYTES]>> = None;
+    for &(_, c, i) in ranges {
+        let mut need = locals[c].entries[i].count as usize;
+        let Some(places) = outs.get_mut(c).and_then(|outs| outs.get_mut(i)) else {
+            continue;
+        };
+        while need > 0 {
+            if let Some(one) = split.as_mut().and_then(Iterator::next) {
+                places.push(StagingPlace::One(one));
+                need -= 1;
+                continue;
+            }
+            split = None;
+            match blocks.next() {
+                Some(block) if need >= STAGING_BLOCK => {
+                    places.push(StagingPlace::Block(block));
+                    need -= STAGING_BLOCK;
+                }
+                Some(block) => split = Some(block.into_iter()),
+                None => match tail.next() {
+                    Some(one) => {
+                        places.push(StagingPlace::One(one));
+                        need -= 1;
+                    }
+                    None => break,
+                },
+            }
+        }
+    }
+    outs
 }
 
 #[derive(Debug, Default)]
@@ -1116,8 +1221,9 @@ fn extract_tables(
     let locals_used = &*locals_used;
     #[cfg(feature = "render")]
     if let Some(sink) = batches.sink.as_deref().filter(|_| !batches.keep_instances) {
-        let written = sink.write(count, &mut |places| {
-            write_instances(pool, places, &mut chunks, locals_used, &ranges, epoch);
+        let written = sink.write(count, &mut |staging| {
+            let outs = staging_places(staging, locals_used, &ranges);
+            write_instances(pool, outs, &mut chunks, locals_used, epoch);
         });
         if written {
             batches.uploaded_to = Some(sink.id());
@@ -1128,40 +1234,30 @@ fn extract_tables(
         batches
             .instances
             .resize(count, bytemuck::Zeroable::zeroed());
-        write_instances(
-            pool,
-            &mut batches.instances,
-            &mut chunks,
-            locals_used,
-            &ranges,
-            epoch,
-        );
+        let outs = slice_places(&mut batches.instances, locals_used, &ranges);
+        write_instances(pool, outs, &mut chunks, locals_used, epoch);
     }
     batches.chunks = locals;
     batches.spheres = spheres;
     batches.infos = infos;
 }
 
-/// The write pass: cuts `places` by chunk entry (`ranges`, which tile it in order), then each
-/// chunk writes the instance data of its drawn rows into its entries' places, in row order,
-/// and the group of each row it grouped by key into the row's cache.
-fn write_instances<S: InstanceSlot>(
-    pool: &TaskPool,
-    places: &mut [S],
-    chunks: &mut [Chunk<'_, '_>],
+/// The places of each chunk entry in `instances`: it cut along `ranges` (which tile it in
+/// order).
+fn slice_places<'a>(
+    instances: &'a mut [InstanceData],
     locals: &[ChunkGroups],
     ranges: &[(u32, usize, usize)],
-    epoch: u32,
-) {
-    let mut outs: Vec<Vec<std::slice::IterMut<'_, S>>> = locals
+) -> Vec<Vec<std::slice::IterMut<'a, InstanceData>>> {
+    let mut outs: Vec<Vec<std::slice::IterMut<'a, InstanceData>>> = locals
         .iter()
         .map(|local| local.entries.iter().map(|_| [].iter_mut()).collect())
         .collect();
-    let mut rest = places;
+    let mut rest = instances;
     let mut at = 0u32;
     for &(start, c, i) in ranges {
         let len = locals[c].entries[i].count;
-        // The ranges tile the places from 0, in order: `start == at` always.
+        // The ranges tile the instances from 0, in order: `start == at` always.
         if start != at {
             break;
         }
@@ -1175,14 +1271,24 @@ fn write_instances<S: InstanceSlot>(
         rest = tail;
         at = start + len;
     }
+    outs
+}
+
+/// The write pass: each chunk writes the instance data of its drawn rows into its entries'
+/// places (`outs`, per chunk, per entry), in row order, and the group of each row it grouped
+/// by key into the row's cache.
+fn write_instances<P: Places>(
+    pool: &TaskPool,
+    outs: Vec<Vec<P>>,
+    chunks: &mut [Chunk<'_, '_>],
+    locals: &[ChunkGroups],
+    epoch: u32,
+) {
     share_out(
         pool,
-        chunks
-            .iter_mut()
-            .zip(locals.iter())
-            .zip(outs.iter_mut())
-            .collect(),
+        chunks.iter_mut().zip(locals.iter()).zip(outs).collect(),
         |((chunk, local), outs)| {
+            let mut outs: Vec<P::Cursor> = outs.into_iter().map(Places::cursor).collect();
             let mut slots = local.slots.iter();
             for piece in chunk.iter_mut() {
                 let len = piece.len();
@@ -1192,8 +1298,8 @@ fn write_instances<S: InstanceSlot>(
                         continue;
                     }
                     let entry = slot & !MISSED;
-                    if let Some(place) = outs.get_mut(entry as usize).and_then(Iterator::next) {
-                        place.put(InstanceData::from_global(global));
+                    if let Some(out) = outs.get_mut(entry as usize) {
+                        out.put(InstanceData::from_global(global));
                     }
                     if slot & MISSED != 0
                         && let Some(e) = local.entries.get(entry as usize)

@@ -52,7 +52,7 @@ impl InstanceSink for InstanceUpload {
         self.instances.strong_count() > 0
     }
 
-    fn write(&self, count: usize, fill: &mut dyn FnMut(&mut [InstanceStaging<'_>])) -> bool {
+    fn write(&self, count: usize, fill: &mut dyn FnMut(InstanceStaging<'_>)) -> bool {
         let Some(instances) = self.instances.upgrade() else {
             return false;
         };
@@ -62,7 +62,7 @@ impl InstanceSink for InstanceUpload {
         }
         let Some(size) = wgpu::BufferSize::new((count * INSTANCE_BYTES) as u64) else {
             // Nothing to draw, nothing to write.
-            fill(&mut []);
+            fill(wgpu::WriteOnly::default());
             return true;
         };
         let Some(buffer) = instances.grow.reserve(&self.device, count as u64, u64::MAX) else {
@@ -71,13 +71,11 @@ impl InstanceSink for InstanceUpload {
         let Some(mut view) = self.queue.write_buffer_with(buffer, 0, size) else {
             return false;
         };
-        let (whole, _) = view.slice(..).into_chunks::<INSTANCE_BYTES>();
-        let mut places: Vec<InstanceStaging<'_>> = whole.into_iter().map(Some).collect();
+        let (places, _) = view.slice(..).into_chunks::<INSTANCE_BYTES>();
         if places.len() != count {
             return false;
         }
-        fill(&mut places);
-        drop(places);
+        fill(places);
         drop(view);
         instances.unprepared = true;
         true
