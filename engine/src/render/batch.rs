@@ -1227,7 +1227,8 @@ fn extract_tables(
         });
         if written {
             batches.uploaded_to = Some(sink.id());
-            batches.instances.clear();
+            // Not kept for a later frame: a frame packed on the CPU is the exception then.
+            batches.instances = Vec::new();
         }
     }
     if batches.uploaded_to.is_none() {
