@@ -651,14 +651,18 @@ const CHUNKS_PER_THREAD: usize = 8;
 ///
 /// **Reads** `Mesh`, `Material`, `GlobalTransform`, `Visibility`, `CockpitLayer`, the first
 /// `Camera`'s `CameraView`. **Writes** [`RenderBatches`], [`FrameStats`] (`batches`,
-/// `instances`, `extract`). Runs in `Render`, so after transform propagation and the camera
-/// views of `PostUpdate`.
+/// `instances`, `extract`), each drawable's [`DrawGroupCache`], and — when a renderer has
+/// offered its instance buffer (a [`Renderer`](super::Renderer) does once it has prepared a
+/// frame) — the instances into that buffer's staging memory, queued on its queue, instead of
+/// into [`RenderBatches::instances`]. Runs in `Render`, so after transform propagation and the
+/// camera views of `PostUpdate`.
 ///
 /// # Cost
 ///
 /// Two passes over the drawables: one counts each into its group (after the frustum and
 /// visibility tests), the other writes its instance data straight into its place, so the
-/// instance data is written once, already contiguous per batch. An entity whose `Mesh` and
+/// instance data is written once, already contiguous per batch (and, with a renderer, in the
+/// memory the GPU copies it from). An entity whose `Mesh` and
 /// `Material` did not change since the last extraction (and whose layer and winding did not
 /// either) takes its group from the previous frame without reading its material or building
 /// its key. From `PARALLEL_MIN_DRAWABLES` (8192) drawables up, both passes are shared out in
