@@ -224,12 +224,7 @@ impl BatchingScene {
     /// This frame's instances extracted again and packed into [`RenderBatches::instances`]
     /// (the renderer's GPU buffer left as it is): what the renderer's buffer must hold.
     pub fn packed_again(&mut self) -> Vec<InstanceData> {
-        let world = self.app.world_mut();
-        world.resource_mut::<RenderBatches>().keep_instances = true;
-        world.run_schedule(Render);
-        let mut batches = world.resource_mut::<RenderBatches>();
-        batches.keep_instances = false;
-        batches.instances.clone()
+        crate::packed_instances(self.app.world_mut())
     }
 
     /// The stats of the last frame.

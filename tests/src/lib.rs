@@ -8,7 +8,8 @@ use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
 use engine::camera::ViewportSize;
 use engine::camera::{Camera, CameraPlugin};
 use engine::render::{
-    GpuContext, Material, OffscreenTarget, RenderError, RenderPlugin, Renderer, RendererConfig,
+    GpuContext, InstanceData, Material, OffscreenTarget, RenderBatches, RenderError, RenderPlugin,
+    Renderer, RendererConfig,
 };
 use engine::transform::{Transform, TransformPlugin};
 use glam::Vec3;
@@ -67,6 +68,17 @@ pub fn test_renderer(ctx: &GpuContext) -> Result<Renderer, RenderError> {
             ..Default::default()
         },
     )
+}
+
+/// This frame's instances extracted again (the `Render` schedule) and packed on the CPU into
+/// [`RenderBatches::instances`], whatever renderer offers its buffer: what that renderer's
+/// buffer must hold after the frame.
+pub fn packed_instances(world: &mut World) -> Vec<InstanceData> {
+    world.resource_mut::<RenderBatches>().keep_instances = true;
+    world.run_schedule(engine::app::Render);
+    let mut batches = world.resource_mut::<RenderBatches>();
+    batches.keep_instances = false;
+    batches.instances.clone()
 }
 
 pub fn app() -> App {

@@ -6,7 +6,7 @@ use engine::app::App;
 use engine::assets::{Assets, MeshData};
 use engine::render::{GpuContext, InstanceData, Material, Mesh, RenderBatches, Renderer};
 use engine::transform::Transform;
-use engine_tests::{app, camera_at, cube, gpu, test_renderer};
+use engine_tests::{app, camera_at, cube, gpu, packed_instances, test_renderer};
 use glam::Vec3;
 
 /// Cubes over two meshes and two materials, in view of the camera.
@@ -39,12 +39,7 @@ fn advance(app: &mut App, frame: usize) {
 
 /// This frame's instances extracted again and packed on the CPU.
 fn packed(app: &mut App) -> Vec<InstanceData> {
-    let world = app.world_mut();
-    world.resource_mut::<RenderBatches>().keep_instances = true;
-    world.run_schedule(engine::app::Render);
-    let mut batches = world.resource_mut::<RenderBatches>();
-    batches.keep_instances = false;
-    batches.instances.clone()
+    packed_instances(app.world_mut())
 }
 
 /// Whether this frame's instances went into a GPU buffer (nothing packed on the CPU).

@@ -140,7 +140,7 @@ pub struct RenderBatches {
     /// Rows of the last frame that took their group from their cache.
     pub(crate) reused: u32,
     /// Instances this frame.
-    count: u32,
+    instance_count: u32,
     /// The renderer (its [`InstanceSink::id`]) into whose GPU buffer extraction wrote this
     /// frame's instances; `None`: they are in [`Self::instances`].
     pub(crate) uploaded_to: Option<u64>,
@@ -462,13 +462,13 @@ impl RenderBatches {
     pub fn layout(&mut self) {
         self.layout_groups();
         self.instances
-            .resize(self.count as usize, bytemuck::Zeroable::zeroed());
+            .resize(self.instance_count as usize, bytemuck::Zeroable::zeroed());
     }
 
     /// Instances this frame: the length of [`Self::instances`], unless extraction wrote them
     /// straight into a renderer's GPU buffer.
     pub fn instance_count(&self) -> usize {
-        self.count as usize
+        self.instance_count as usize
     }
 
     /// [`Self::layout`] without sizing [`Self::instances`].
@@ -489,7 +489,7 @@ impl RenderBatches {
                 next += e.2;
             }
         }
-        self.count = next;
+        self.instance_count = next;
     }
 
     /// Writes the instance data of the drawables counted, in the same order, straight into
@@ -982,8 +982,8 @@ struct GroupInfo {
 /// appears once, so a batch's instances from this chunk are one range, in row order.
 #[derive(Debug, Default)]
 struct ChunkGroups {
-    /// The frame group of each (`NEW` until the merge gives a new key one), the rows
-    /// counted, and the write cursor.
+    /// The frame group of each (`NEW` until the merge gives a new key one) and the rows
+    /// counted.
     entries: Vec<ChunkEntry>,
     /// The entries of keys new this frame, with their key and material.
     new: Vec<(u32, BatchKey, Material)>,
@@ -1005,7 +1005,6 @@ struct ChunkGroups {
 struct ChunkEntry {
     group: u32,
     count: u32,
-    cursor: u32,
 }
 
 /// [`ChunkEntry::group`] of a key the frame's groups do not have yet.
@@ -1034,11 +1033,7 @@ impl ChunkGroups {
         }
         let entries = &mut self.entries;
         let entry = *self.by_group.entry(group).or_insert_with(|| {
-            entries.push(ChunkEntry {
-                group,
-                count: 0,
-                cursor: 0,
-            });
+            entries.push(ChunkEntry { group, count: 0 });
             entries.len() as u32 - 1
         });
         *direct = (group, entry);
@@ -1063,7 +1058,6 @@ impl ChunkGroups {
                     entries.push(ChunkEntry {
                         group: NEW,
                         count: 0,
-                        cursor: 0,
                     });
                     new.push((entry, key, *material));
                     entry
@@ -1211,9 +1205,8 @@ fn extract_tables(
                 e.count = 0;
                 continue;
             };
-            e.cursor = g.3;
+            ranges.push((g.3, c, i));
             g.3 += e.count;
-            ranges.push((e.cursor, c, i));
         }
     }
     ranges.sort_unstable();
@@ -1221,7 +1214,7 @@ fn extract_tables(
     // 2. Write, each chunk into its own sub-slices of the instances: straight into the
     //    renderer's staging memory when it offers it, else into `instances`.
     let epoch = batches.epoch;
-    let count = batches.count as usize;
+    let count = batches.instance_count();
     let locals_used = &*locals_used;
     #[cfg(feature = "render")]
     if let Some(sink) = batches.sink.as_deref().filter(|_| !batches.keep_instances) {

@@ -121,37 +121,54 @@ fn write_bytes(queue: &wgpu::Queue, buffer: &wgpu::Buffer, bytes: &[u8]) {
     remainder.copy_from_slice(tail);
 }
 
+/// The first `len` bytes of `buffer` (which has `COPY_SRC`), copied back to the CPU through a
+/// readback buffer; blocks until the GPU is done with every submitted frame.
+pub(crate) fn read_back(
+    device: &wgpu::Device,
+    queue: &wgpu::Queue,
+    buffer: &wgpu::Buffer,
+    len: u64,
+) -> Result<Vec<u8>, super::RenderError> {
+    if len == 0 {
+        return Ok(Vec::new());
+    }
+    let readback = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("buffer readback"),
+        size: len,
+        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+        mapped_at_creation: false,
+    });
+    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
+        label: Some("buffer readback copy"),
+    });
+    encoder.copy_buffer_to_buffer(buffer, 0, &readback, 0, len);
+    queue.submit([encoder.finish()]);
+    let (sender, receiver) = std::sync::mpsc::channel();
+    readback
+        .slice(..)
+        .map_async(wgpu::MapMode::Read, move |result| {
+            let _ = sender.send(result);
+        });
+    device
+        .poll(wgpu::PollType::wait_indefinitely())
+        .map_err(|_| super::RenderError::DeviceLost)?;
+    if !matches!(receiver.recv(), Ok(Ok(()))) {
+        return Err(super::RenderError::DeviceLost);
+    }
+    let bytes = readback
+        .slice(..)
+        .get_mapped_range()
+        .map_err(|_| super::RenderError::DeviceLost)?
+        .to_vec();
+    readback.unmap();
+    Ok(bytes)
+}
+
 #[cfg(test)]
 mod tests {
     #![allow(clippy::unwrap_used)]
     use super::*;
     use crate::render::context::test_gpu;
-
-    /// The first `len` bytes of `buffer`, copied out through a readback buffer.
-    fn read_back(ctx: &crate::render::GpuContext, buffer: &wgpu::Buffer, len: u64) -> Vec<u8> {
-        let readback = ctx.device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("grow buffer test readback"),
-            size: len,
-            usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-            mapped_at_creation: false,
-        });
-        let mut encoder = ctx
-            .device
-            .create_command_encoder(&wgpu::CommandEncoderDescriptor {
-                label: Some("grow buffer test copy"),
-            });
-        encoder.copy_buffer_to_buffer(buffer, 0, &readback, 0, len);
-        ctx.queue.submit([encoder.finish()]);
-        readback
-            .slice(..)
-            .map_async(wgpu::MapMode::Read, |r| r.unwrap());
-        ctx.device
-            .poll(wgpu::PollType::wait_indefinitely())
-            .unwrap();
-        let bytes = readback.slice(..).get_mapped_range().unwrap().to_vec();
-        readback.unmap();
-        bytes
-    }
 
     #[test]
     fn large_writes_copied_by_several_threads_arrive_whole() {
@@ -173,7 +190,7 @@ mod tests {
                 .write(&ctx.device, &ctx.queue, &data, u64::MAX)
                 .unwrap()
                 .clone();
-            let back = read_back(&ctx, &buffer, (len * 4) as u64);
+            let back = read_back(&ctx.device, &ctx.queue, &buffer, (len * 4) as u64).unwrap();
             let back: &[u32] = bytemuck::cast_slice(&back);
             let first_wrong = back.iter().zip(&data).position(|(a, b)| a != b);
             assert_eq!(

@@ -71,60 +71,11 @@ impl InstanceSink for InstanceUpload {
         let Some(mut view) = self.queue.write_buffer_with(buffer, 0, size) else {
             return false;
         };
+        // `count` whole places: the view is `count · INSTANCE_BYTES` long.
         let (places, _) = view.slice(..).into_chunks::<INSTANCE_BYTES>();
-        if places.len() != count {
-            return false;
-        }
         fill(places);
         drop(view);
         instances.unprepared = true;
         true
     }
-}
-
-/// The first `count` instances of `buffer`, copied back to the CPU (blocks until the GPU is
-/// done with every submitted frame).
-pub(crate) fn read_back(
-    device: &wgpu::Device,
-    queue: &wgpu::Queue,
-    buffer: &wgpu::Buffer,
-    count: usize,
-) -> Result<Vec<InstanceData>, super::RenderError> {
-    let size = (count * INSTANCE_BYTES) as u64;
-    if size == 0 {
-        return Ok(Vec::new());
-    }
-    let readback = device.create_buffer(&wgpu::BufferDescriptor {
-        label: Some("instance readback"),
-        size,
-        usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-        mapped_at_creation: false,
-    });
-    let mut encoder = device.create_command_encoder(&wgpu::CommandEncoderDescriptor {
-        label: Some("instance readback copy"),
-    });
-    encoder.copy_buffer_to_buffer(buffer, 0, &readback, 0, size);
-    queue.submit([encoder.finish()]);
-    let (sender, receiver) = std::sync::mpsc::channel();
-    readback
-        .slice(..)
-        .map_async(wgpu::MapMode::Read, move |result| {
-            let _ = sender.send(result);
-        });
-    device
-        .poll(wgpu::PollType::wait_indefinitely())
-        .map_err(|_| super::RenderError::DeviceLost)?;
-    match receiver.recv() {
-        Ok(Ok(())) => {}
-        _ => return Err(super::RenderError::DeviceLost),
-    }
-    let instances = {
-        let mapped = readback
-            .slice(..)
-            .get_mapped_range()
-            .map_err(|_| super::RenderError::DeviceLost)?;
-        bytemuck::pod_collect_to_vec(&mapped[..])
-    };
-    readback.unmap();
-    Ok(instances)
 }

@@ -314,8 +314,10 @@ impl Renderer {
         let Some(buffer) = lock(&self.instances).grow.buffer().cloned() else {
             return Ok(Vec::new());
         };
-        let count = count.min((buffer.size() / size_of::<InstanceData>() as u64) as usize);
-        super::instance_upload::read_back(&self.ctx.device, &self.ctx.queue, &buffer, count)
+        let bytes = (count as u64 * size_of::<InstanceData>() as u64).min(buffer.size());
+        let bytes =
+            super::grow_buffer::read_back(&self.ctx.device, &self.ctx.queue, &buffer, bytes)?;
+        Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
     /// The instance buffer's capacity, in instances (it only grows).
