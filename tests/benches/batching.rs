@@ -5,7 +5,9 @@
 //! real `prepare` (the frame's other uploads) — against a floor that uploads the same bytes
 //! with one `write_buffer` from an already packed `Vec`. Both end with an empty `submit` and a
 //! wait for the queue, which is what carries out the queued writes. Moving the transforms
-//! between frames is not timed. Needs a GPU adapter (lavapipe works).
+//! between frames is not timed; the floor's uploads follow the same untimed move, so both
+//! sides start from the same state of the caches (`floor_back_to_back` shows the floor
+//! without it, each upload right after the last). Needs a GPU adapter (lavapipe works).
 //!
 //! Run: `cargo bench -p engine-tests --bench batching`
 use criterion::{Criterion, Throughput, criterion_group};
@@ -33,8 +35,9 @@ fn engine_frame(scene: &mut BatchingScene) -> Duration {
     start.elapsed()
 }
 
-/// One timed floor upload.
+/// One timed floor upload, after the same untimed move of the transforms as an engine frame.
 fn floor_frame(scene: &mut BatchingScene) -> Duration {
+    scene.advance();
     let start = Instant::now();
     if let Err(e) = scene.floor() {
         eprintln!("floor: {e}");
@@ -42,8 +45,20 @@ fn floor_frame(scene: &mut BatchingScene) -> Duration {
     start.elapsed()
 }
 
-/// One timed plain-loop packing and upload.
+/// One timed floor upload right after the last one (criterion's tight loop): the source,
+/// the staging memory and the destination are still in the caches, as no frame finds them.
+/// Shown beside the floor for reference; the ratio is taken against the floor above.
+fn floor_frame_back_to_back(scene: &mut BatchingScene) -> Duration {
+    let start = Instant::now();
+    if let Err(e) = scene.floor() {
+        eprintln!("floor: {e}");
+    }
+    start.elapsed()
+}
+
+/// One timed plain-loop packing and upload, after the same untimed move of the transforms.
 fn packing_floor_frame(scene: &mut BatchingScene) -> Duration {
+    scene.advance();
     let start = Instant::now();
     if let Err(e) = scene.floor_with_packing() {
         eprintln!("packing floor: {e}");
@@ -63,6 +78,13 @@ fn batching(c: &mut Criterion) {
     });
     group.bench_function("floor_one_write_buffer", |b| {
         b.iter_custom(|iters| (0..iters).map(|_| floor_frame(&mut scene)).sum())
+    });
+    group.bench_function("floor_back_to_back", |b| {
+        b.iter_custom(|iters| {
+            (0..iters)
+                .map(|_| floor_frame_back_to_back(&mut scene))
+                .sum()
+        })
     });
     group.finish();
 }
