@@ -70,6 +70,19 @@ pub fn test_renderer(ctx: &GpuContext) -> Result<Renderer, RenderError> {
     )
 }
 
+/// [`test_renderer`] uploading its instances through staging memory even where the GPU reads
+/// host memory (as on lavapipe): the path of a discrete GPU.
+pub fn test_renderer_staged(ctx: &GpuContext) -> Result<Renderer, RenderError> {
+    Renderer::new(
+        ctx,
+        RendererConfig {
+            no_hot_reload: true,
+            staged_instances: true,
+            ..Default::default()
+        },
+    )
+}
+
 /// This frame's instances extracted again (the `Render` schedule) and packed on the CPU into
 /// [`RenderBatches::instances`], whatever renderer offers its buffer: what that renderer's
 /// buffer must hold after the frame.

@@ -9,11 +9,11 @@ fn validation_error_is_a_log_line_naming_the_label_not_a_panic() {
         return;
     };
     let before = ctx.uncaptured_error_count();
-    // Mappable for writing *and* usable as a vertex buffer needs a feature nobody asked for.
+    // A buffer with no usage at all is invalid on every device, whatever its features.
     let _buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {
         label: Some("deliberately invalid buffer"),
         size: 256,
-        usage: wgpu::BufferUsages::MAP_WRITE | wgpu::BufferUsages::VERTEX,
+        usage: wgpu::BufferUsages::empty(),
         mapped_at_creation: false,
     });
     let _ = ctx.device.poll(wgpu::PollType::wait_indefinitely());

@@ -76,9 +76,22 @@ impl GpuContext {
             info.backend,
             info.device_type
         );
+        // Where the GPU reads host memory (a CPU adapter such as lavapipe, an integrated GPU),
+        // the renderer writes each frame's instances where the GPU reads them (see
+        // `GpuContext::shares_host_memory`), which needs buffers both mapped and bound.
+        let unified = matches!(
+            info.device_type,
+            wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
+        );
+        let mappable = wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
+        let required_features = if unified && adapter.features().contains(mappable) {
+            mappable
+        } else {
+            wgpu::Features::empty()
+        };
         let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
             label: Some("engine device"),
-            required_features: wgpu::Features::empty(),
+            required_features,
             required_limits: wgpu::Limits::downlevel_defaults().using_resolution(adapter.limits()),
             ..Default::default()
         }))
@@ -125,6 +138,19 @@ impl GpuContext {
     pub fn adapter_name(&self) -> String {
         let info = self.adapter.get_info();
         format!("{} ({:?})", info.name, info.backend)
+    }
+
+    /// Whether the GPU reads host memory (a CPU adapter or an integrated GPU) and the device
+    /// lets a vertex buffer be mapped: the renderer then writes each frame's instances into
+    /// mapped instance buffers the GPU draws from, with no staging copy.
+    pub fn shares_host_memory(&self) -> bool {
+        matches!(
+            self.adapter.get_info().device_type,
+            wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
+        ) && self
+            .device
+            .features()
+            .contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS)
     }
 
     /// The largest texture side the device accepts.

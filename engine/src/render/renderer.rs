@@ -17,7 +17,7 @@ use super::error::RenderError;
 use super::gpu_mesh::GpuMesh;
 use super::grow_buffer::GrowBuffer;
 use super::instance_upload::{
-    InstanceBuffer, InstanceUpload, SharedInstances, lock, next_renderer_id,
+    InstanceBuffer, InstanceUpload, MappedRing, SharedInstances, lock, next_renderer_id,
 };
 use super::passes::{self, ColorTarget, DrawItem, PassInputs};
 use super::pipeline::{
@@ -67,6 +67,10 @@ pub struct RendererConfig {
     /// Issue one draw call per instance instead of one per batch: the baseline of the
     /// instancing benchmark, not for games.
     pub one_draw_per_instance: bool,
+    /// Upload the instances through staging memory even where the GPU reads host memory
+    /// ([`GpuContext::shares_host_memory`], where they are otherwise written into mapped
+    /// instance buffers): the path a discrete GPU takes, for tests and comparisons.
+    pub staged_instances: bool,
 }
 
 #[derive(Debug)]
@@ -201,6 +205,7 @@ impl MaterialSlots {
 impl Renderer {
     /// Creates the layouts, the per-frame buffer and the Phong pipelines' shader module.
     pub fn new(ctx: &GpuContext, config: RendererConfig) -> Result<Self, RenderError> {
+        let mapped_instances = ctx.shares_host_memory() && !config.staged_instances;
         let device = &ctx.device;
         let dir = config.shader_dir.clone().or_else(default_shader_dir);
         let pipelines = Pipelines::new(device, dir)?;
@@ -279,6 +284,7 @@ impl Renderer {
                     64,
                 ),
                 unprepared: false,
+                mapped: mapped_instances.then(MappedRing::default),
             })),
             id: next_renderer_id(),
             targets: None,
@@ -311,7 +317,7 @@ impl Renderer {
     /// and tools. Submit the prepared frame first (its writes happen at the next submit; this
     /// call submits one of its own, which carries them).
     pub fn read_back_instances(&self, count: usize) -> Result<Vec<InstanceData>, RenderError> {
-        let Some(buffer) = lock(&self.instances).grow.buffer().cloned() else {
+        let Some(buffer) = lock(&self.instances).drawn().cloned() else {
             return Ok(Vec::new());
         };
         let bytes = (count as u64 * size_of::<InstanceData>() as u64).min(buffer.size());
@@ -320,9 +326,16 @@ impl Renderer {
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
+    /// Whether the last prepared frame's instances were written straight into a mapped
+    /// instance buffer it draws from (where the GPU reads host memory, see
+    /// [`RendererConfig::staged_instances`]) rather than through staging memory.
+    pub fn instances_written_in_place(&self) -> bool {
+        lock(&self.instances).in_place()
+    }
+
     /// The instance buffer's capacity, in instances (it only grows).
     pub fn instance_capacity(&self) -> u64 {
-        lock(&self.instances).grow.capacity()
+        lock(&self.instances).capacity()
     }
 
     /// The terrain's GPU bytes (heights and maps) and its patch instance buffer capacity
@@ -448,7 +461,9 @@ impl Renderer {
         match batches.uploaded_to {
             Some(id) if id == self.id => {}
             None => {
-                lock(&self.instances).grow.write(
+                let mut instances = lock(&self.instances);
+                instances.staged();
+                instances.grow.write(
                     &self.ctx.device,
                     &self.ctx.queue,
                     &batches.instances,
@@ -457,6 +472,11 @@ impl Renderer {
             }
             // Into another renderer's buffer: extract again, into `instances`, for this one.
             Some(_) => self.extract_into_instances(world),
+        }
+        // The mapped instance buffers of earlier frames (submitted by now, or never to be)
+        // are mapped again for later ones.
+        if let Some(ring) = &mut lock(&self.instances).mapped {
+            ring.map_used();
         }
         self.offer_instance_buffer(world);
         let Some(batches) = world.get_resource::<RenderBatches>() else {
@@ -510,7 +530,9 @@ impl Renderer {
         }
         if let Some(mut batches) = world.get_resource_mut::<RenderBatches>() {
             batches.sink = sink;
-            lock(&self.instances).grow.write(
+            let mut instances = lock(&self.instances);
+            instances.staged();
+            instances.grow.write(
                 &self.ctx.device,
                 &self.ctx.queue,
                 &batches.instances,
@@ -591,7 +613,7 @@ impl Renderer {
         };
         let stride = self.material_slots.stride as usize;
         let count = batches.instance_count() as u64;
-        let instance_buffer = lock(&self.instances).grow.buffer().cloned();
+        let instance_buffer = lock(&self.instances).drawn().cloned();
 
         // Encode.
         let encode_start = Instant::now();
