@@ -4,9 +4,10 @@
 //!
 //! One [`BatchingScene::frame`] is the path a frame's instances take through the engine:
 //! the `Render` schedule (extraction, frustum culling, batching, and — from the renderer's
-//! second frame on — the instances computed straight into the staging memory of its
-//! instance-buffer write), then [`Renderer::prepare`] (the frame's other uploads), then an
-//! empty `submit` and a wait for the queue. The submit is what makes the queued writes happen (and
+//! second frame on — the instances computed straight into its mapped instance buffer where the
+//! GPU reads host memory, else into the staging memory of its instance-buffer write; see
+//! [`BatchingScene::new_staged`]), then [`Renderer::prepare`] (the frame's other uploads), then
+//! an empty `submit` and a wait for the queue. The submit is what makes the queued writes happen (and
 //! frees their staging memory); a drawn frame gets it from the submit of its command buffer.
 //! [`BatchingScene::floor`] is the least an upload of the same bytes can cost: one
 //! `write_buffer` of an already packed `Vec`, with the same submit and wait.
@@ -74,10 +75,22 @@ impl BatchingScene {
     /// its instance buffer, and the floor has its packed bytes (the engine's own instances of
     /// that frame) and a buffer of the same size.
     pub fn new(ctx: &GpuContext) -> Result<Self, RenderError> {
+        Self::with_renderer(ctx, false)
+    }
+
+    /// [`Self::new`] with a renderer that uploads the instances through staging memory even
+    /// where the GPU reads host memory (`RendererConfig::staged_instances`): the path a
+    /// discrete GPU takes.
+    pub fn new_staged(ctx: &GpuContext) -> Result<Self, RenderError> {
+        Self::with_renderer(ctx, true)
+    }
+
+    fn with_renderer(ctx: &GpuContext, staged_instances: bool) -> Result<Self, RenderError> {
         let renderer = Renderer::new(
             ctx,
             RendererConfig {
                 no_hot_reload: true,
+                staged_instances,
                 ..Default::default()
             },
         )?;

@@ -7,11 +7,24 @@ use engine_tests::gpu;
 
 #[test]
 fn batching_bench_scene_uploads_every_instance_in_ten_batches_each_frame() -> Result<()> {
+    every_instance_each_frame(false)
+}
+
+#[test]
+fn batching_bench_scene_uploads_every_instance_through_staging_memory() -> Result<()> {
+    every_instance_each_frame(true)
+}
+
+fn every_instance_each_frame(staged: bool) -> Result<()> {
     let Some(ctx) = gpu("batching_bench_scene_uploads_every_instance_in_ten_batches_each_frame")
     else {
         return Ok(());
     };
-    let mut scene = BatchingScene::new(&ctx)?;
+    let mut scene = if staged {
+        BatchingScene::new_staged(&ctx)?
+    } else {
+        BatchingScene::new(&ctx)?
+    };
     let bytes = INSTANCES * size_of::<InstanceData>();
     assert_eq!(
         scene.floor_bytes().len(),
@@ -42,7 +55,13 @@ fn batching_bench_scene_uploads_every_instance_in_ten_batches_each_frame() -> Re
         "the instance buffer holds them all"
     );
     // From its second frame on, the renderer has the instances computed straight into its
-    // buffer's staging memory: nothing is packed on the CPU.
+    // mapped buffer (where the GPU reads host memory) or its buffer's staging memory: nothing
+    // is packed on the CPU.
+    assert_eq!(
+        scene.renderer().instances_written_in_place(),
+        !staged && ctx.shares_host_memory(),
+        "written in place exactly where the GPU reads host memory, unless staged"
+    );
     let batches = scene.world().resource::<RenderBatches>();
     assert!(
         batches.instances.is_empty(),
