@@ -79,12 +79,9 @@ impl GpuContext {
         // Where the GPU reads host memory (a CPU adapter such as lavapipe, an integrated GPU),
         // the renderer writes each frame's instances where the GPU reads them (see
         // `GpuContext::shares_host_memory`), which needs buffers both mapped and bound.
-        let unified = matches!(
-            info.device_type,
-            wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
-        );
         let mappable = wgpu::Features::MAPPABLE_PRIMARY_BUFFERS;
-        let required_features = if unified && adapter.features().contains(mappable) {
+        let required_features = if reads_host_memory(&info) && adapter.features().contains(mappable)
+        {
             mappable
         } else {
             wgpu::Features::empty()
@@ -144,19 +141,25 @@ impl GpuContext {
     /// lets a vertex buffer be mapped: the renderer then writes each frame's instances into
     /// mapped instance buffers the GPU draws from, with no staging copy.
     pub fn shares_host_memory(&self) -> bool {
-        matches!(
-            self.adapter.get_info().device_type,
-            wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
-        ) && self
-            .device
-            .features()
-            .contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS)
+        reads_host_memory(&self.adapter.get_info())
+            && self
+                .device
+                .features()
+                .contains(wgpu::Features::MAPPABLE_PRIMARY_BUFFERS)
     }
 
     /// The largest texture side the device accepts.
     pub fn max_texture_dimension(&self) -> u32 {
         self.device.limits().max_texture_dimension_2d
     }
+}
+
+/// Whether the adapter's GPU reads host memory: a CPU adapter, or an integrated GPU.
+fn reads_host_memory(info: &wgpu::AdapterInfo) -> bool {
+    matches!(
+        info.device_type,
+        wgpu::DeviceType::Cpu | wgpu::DeviceType::IntegratedGpu
+    )
 }
 
 fn backends_tried() -> String {

@@ -8,20 +8,21 @@
 //! [`GpuContext::shares_host_memory`]: super::GpuContext::shares_host_memory
 use super::batch::{INSTANCE_BYTES, InstanceData, InstanceSink, InstanceStaging};
 use super::grow_buffer::GrowBuffer;
-use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
+use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError, Weak};
 
 /// A renderer's instance buffer, shared with the sink it gives extraction.
 pub(crate) type SharedInstances = Arc<Mutex<InstanceBuffer>>;
 
-/// The instance buffer, and whether extraction wrote into it since the renderer last
-/// prepared a frame.
+/// The instance buffers (through staging memory, and the mapped ones where the GPU reads host
+/// memory), and whether extraction wrote into one since the renderer last prepared a frame.
 #[derive(Debug)]
 pub(crate) struct InstanceBuffer {
     pub(crate) grow: GrowBuffer<InstanceData>,
-    /// A write is queued that no prepared frame has taken yet. Extraction does not queue
-    /// another one then (it packs into `RenderBatches::instances`): frames that are extracted
-    /// but never drawn, and so never submitted, cannot pile up staging memory.
+    /// A write (queued through staging memory, or made into a mapped buffer) that no prepared
+    /// frame has taken yet. Extraction does not make another one then (it packs into
+    /// `RenderBatches::instances`): frames that are extracted but never drawn, and so never
+    /// submitted, cannot pile up staging memory or hold on to the mapped buffers.
     pub(crate) unprepared: bool,
     /// Mapped instance buffers, where the GPU reads host memory; `None`: staging writes only.
     pub(crate) mapped: Option<MappedRing>,
@@ -49,8 +50,9 @@ impl InstanceBuffer {
     }
 
     /// The frame's instances did not go into a mapped buffer (they were uploaded through
-    /// staging memory): the frame draws from the staging-written buffer.
-    pub(crate) fn staged(&mut self) {
+    /// staging memory): the frame draws from the staging-written buffer, and the mapped one
+    /// of the last frame is released.
+    pub(crate) fn release_mapped(&mut self) {
         if let Some(ring) = &mut self.mapped {
             ring.release_current();
         }
@@ -61,8 +63,10 @@ impl InstanceBuffer {
 /// turn: each frame's instances go into one that is mapped, which is unmapped for the frame's
 /// draws; once the renderer has prepared a later frame it asks for the buffer to be mapped
 /// again, which happens when the GPU is done with it (wgpu reports it at a later submit or
-/// poll). With none mapped in time and all `MAPPED_BUFFERS` made, a frame goes through
-/// staging memory instead.
+/// poll). So a prepared frame's commands must be submitted before the renderer prepares the
+/// next one (as its frame loops do). With none mapped in time and all `MAPPED_BUFFERS` made,
+/// a frame goes through staging memory instead. They only grow (to the next power of two),
+/// as the staging-written buffer does; up to `MAPPED_BUFFERS` of the largest size are kept.
 #[derive(Debug, Default)]
 pub(crate) struct MappedRing {
     buffers: Vec<MappedBuffer>,
@@ -78,10 +82,24 @@ struct MappedBuffer {
     buffer: wgpu::Buffer,
     /// Instances it holds.
     capacity: u64,
-    /// Mapped: its memory can be written (set by its mapping's callback, or at creation).
-    mapped: Arc<AtomicBool>,
+    /// [`MAPPED`], [`UNMAPPED`] or [`FAILED`]; set by its mapping's callback, at creation and
+    /// when it is written.
+    state: Arc<AtomicU8>,
     /// Drawn by an earlier frame and not yet asked to map again.
     used: bool,
+}
+
+/// [`MappedBuffer::state`]: mapped, its memory can be written.
+const MAPPED: u8 = 0;
+/// Unmapped: drawn from, or waiting for its mapping.
+const UNMAPPED: u8 = 1;
+/// Its mapping failed (the device lost, the buffer invalid): it is replaced when needed.
+const FAILED: u8 = 2;
+
+impl MappedBuffer {
+    fn state(&self) -> u8 {
+        self.state.load(Ordering::Acquire)
+    }
 }
 
 impl MappedRing {
@@ -113,20 +131,22 @@ impl MappedRing {
                 continue;
             }
             b.used = false;
-            let mapped = b.mapped.clone();
+            let state = b.state.clone();
             b.buffer
                 .slice(..)
                 .map_async(wgpu::MapMode::Write, move |result| {
-                    // An error (the device lost, the buffer dropped) leaves it unmapped:
-                    // frames go through staging memory then.
-                    mapped.store(result.is_ok(), Ordering::Release);
+                    // An error (the device lost, the buffer dropped): replaced when needed.
+                    let to = if result.is_ok() { MAPPED } else { FAILED };
+                    state.store(to, Ordering::Release);
                 });
         }
     }
 
     /// Writes `count` instances (`count > 0`) with `fill` into a mapped buffer that holds
-    /// them, made (mapped at creation) when none does and fewer than [`MAPPED_BUFFERS`]
-    /// exist; unmaps it and makes it the frame's. `false` when none is available.
+    /// them, made (mapped at creation) when none does, in place of a mapped or failed one that
+    /// is too small or while fewer than [`MAPPED_BUFFERS`] exist; unmaps it and makes it the
+    /// frame's. `false` when none is available (or `count` would not fit in one buffer):
+    /// `fill` was not called.
     fn write(
         &mut self,
         device: &wgpu::Device,
@@ -134,24 +154,27 @@ impl MappedRing {
         fill: &mut dyn FnMut(InstanceStaging<'_>),
     ) -> bool {
         self.release_current();
-        let ready = |b: &MappedBuffer| b.mapped.load(Ordering::Acquire);
+        let most = device.limits().max_buffer_size / INSTANCE_BYTES as u64;
+        if count > most {
+            return false;
+        }
         let index = match self
             .buffers
             .iter()
-            .position(|b| ready(b) && b.capacity >= count)
+            .position(|b| b.state() == MAPPED && b.capacity >= count)
         {
             Some(i) => i,
             None => {
-                // A mapped buffer too small for this frame makes way for a larger one.
+                let replaceable = |b: &MappedBuffer| b.state() != UNMAPPED;
                 let Some(i) = self
                     .buffers
                     .iter()
-                    .position(ready)
+                    .position(replaceable)
                     .or((self.buffers.len() < MAPPED_BUFFERS).then_some(self.buffers.len()))
                 else {
                     return false;
                 };
-                let capacity = count.next_power_of_two().max(64);
+                let capacity = count.next_power_of_two().max(64).min(most);
                 let made = MappedBuffer {
                     buffer: device.create_buffer(&wgpu::BufferDescriptor {
                         label: Some("instance buffer (mapped)"),
@@ -163,7 +186,7 @@ impl MappedRing {
                         mapped_at_creation: true,
                     }),
                     capacity,
-                    mapped: Arc::new(AtomicBool::new(true)),
+                    state: Arc::new(AtomicU8::new(MAPPED)),
                     used: false,
                 };
                 if i < self.buffers.len() {
@@ -179,6 +202,8 @@ impl MappedRing {
         };
         let bytes = count * INSTANCE_BYTES as u64;
         let Ok(mut view) = b.buffer.slice(..bytes).get_mapped_range_mut() else {
+            // Not mapped after all (its creation failed, say): replaced when needed.
+            b.state.store(FAILED, Ordering::Release);
             return false;
         };
         // `count` whole places: the view is `count · INSTANCE_BYTES` long.
@@ -186,7 +211,7 @@ impl MappedRing {
         fill(places);
         drop(view);
         b.buffer.unmap();
-        b.mapped.store(false, Ordering::Release);
+        b.state.store(UNMAPPED, Ordering::Release);
         self.current = Some(index);
         true
     }
@@ -233,7 +258,7 @@ impl InstanceSink for InstanceUpload {
         }
         let Some(size) = wgpu::BufferSize::new((count * INSTANCE_BYTES) as u64) else {
             // Nothing to draw, nothing to write.
-            instances.staged();
+            instances.release_mapped();
             fill(wgpu::WriteOnly::default());
             return true;
         };
@@ -243,7 +268,7 @@ impl InstanceSink for InstanceUpload {
             instances.unprepared = true;
             return true;
         }
-        instances.staged();
+        instances.release_mapped();
         let Some(buffer) = instances.grow.reserve(&self.device, count as u64, u64::MAX) else {
             return false;
         };
@@ -256,5 +281,100 @@ impl InstanceSink for InstanceUpload {
         drop(view);
         instances.unprepared = true;
         true
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)]
+    use super::*;
+    use crate::render::context::test_gpu;
+
+    /// Writes `count` instances numbered from `first` into the ring; whether it took them.
+    fn write(ring: &mut MappedRing, device: &wgpu::Device, count: u64, first: u32) -> bool {
+        ring.write(device, count, &mut |places| {
+            for (i, place) in places.into_iter().enumerate() {
+                let mut data = [0u8; INSTANCE_BYTES];
+                data[..4].copy_from_slice(&(first + i as u32).to_le_bytes());
+                place.write(data);
+            }
+        })
+    }
+
+    /// The first word of each of the current buffer's first `count` instances.
+    fn current_words(ring: &MappedRing, ctx: &crate::render::GpuContext, count: u64) -> Vec<u32> {
+        let buffer = ring.current().unwrap();
+        let bytes = super::super::grow_buffer::read_back(
+            &ctx.device,
+            &ctx.queue,
+            buffer,
+            count * INSTANCE_BYTES as u64,
+        )
+        .unwrap();
+        bytes
+            .chunks(INSTANCE_BYTES)
+            .map(|c| u32::from_le_bytes([c[0], c[1], c[2], c[3]]))
+            .collect()
+    }
+
+    #[test]
+    fn the_ring_takes_turns_and_declines_while_no_buffer_is_mapped() {
+        let Some(ctx) = test_gpu("the_ring_takes_turns_and_declines_while_no_buffer_is_mapped")
+        else {
+            return;
+        };
+        if !ctx.shares_host_memory() {
+            println!("SKIP the_ring_takes_turns: the adapter's GPU does not read host memory");
+            return;
+        }
+        let device = &ctx.device;
+        let mut ring = MappedRing::default();
+        // Three frames, none of their buffers asked back: three buffers, then none free.
+        for frame in 0..3 {
+            assert!(write(&mut ring, device, 100, frame * 1000), "frame {frame}");
+            assert_eq!(
+                ring.current,
+                Some(frame as usize),
+                "a new buffer each frame"
+            );
+        }
+        assert!(
+            !write(&mut ring, device, 100, 3000),
+            "no mapped buffer and three made: declined (the frame goes through staging)"
+        );
+        assert_eq!(
+            ring.current, None,
+            "the declined frame draws from no mapped buffer"
+        );
+        assert_eq!(ring.buffers.len(), MAPPED_BUFFERS);
+        // The earlier frames' buffers asked back; once the device is polled they are mapped.
+        ring.map_used();
+        device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+        assert!(
+            ring.buffers.iter().all(|b| b.state() == MAPPED),
+            "every buffer came back"
+        );
+        assert!(write(&mut ring, device, 100, 4000));
+        assert_eq!(
+            current_words(&ring, &ctx, 100),
+            (4000..4100).collect::<Vec<_>>(),
+            "written in place, as filled"
+        );
+        // More than they hold: a mapped one too small makes way for a larger one.
+        ring.release_current();
+        ring.map_used();
+        device.poll(wgpu::PollType::wait_indefinitely()).unwrap();
+        assert!(write(&mut ring, device, 5000, 0));
+        assert_eq!(ring.buffers.len(), MAPPED_BUFFERS, "replaced, not added");
+        assert_eq!(ring.capacity(), 8192);
+        assert_eq!(
+            current_words(&ring, &ctx, 5000),
+            (0..5000).collect::<Vec<_>>()
+        );
+        // A frame too large for any buffer the device allows is declined before anything.
+        let most = device.limits().max_buffer_size / INSTANCE_BYTES as u64;
+        let mut called = false;
+        assert!(!ring.write(device, most + 1, &mut |_| called = true));
+        assert!(!called, "nothing filled");
     }
 }

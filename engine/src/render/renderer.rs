@@ -313,8 +313,8 @@ impl Renderer {
     }
 
     /// The first `count` instances of the instance buffer, read back from the GPU (blocks
-    /// until every submitted frame is done): what the last prepared frame drew with, for tests
-    /// and tools. Submit the prepared frame first (its writes happen at the next submit; this
+    /// until every submitted frame is done): what the last prepared frame drew with (until the
+    /// next extraction writes the next frame's), for tests and tools. Submit the prepared frame first (its writes happen at the next submit; this
     /// call submits one of its own, which carries them).
     pub fn read_back_instances(&self, count: usize) -> Result<Vec<InstanceData>, RenderError> {
         let Some(buffer) = lock(&self.instances).drawn().cloned() else {
@@ -326,14 +326,15 @@ impl Renderer {
         Ok(bytemuck::pod_collect_to_vec(&bytes))
     }
 
-    /// Whether the last prepared frame's instances were written straight into a mapped
-    /// instance buffer it draws from (where the GPU reads host memory, see
+    /// Whether the last prepared frame's instances (until the next extraction: that frame's)
+    /// were written straight into a mapped instance buffer it draws from (where the GPU reads host memory, see
     /// [`RendererConfig::staged_instances`]) rather than through staging memory.
     pub fn instances_written_in_place(&self) -> bool {
         lock(&self.instances).in_place()
     }
 
-    /// The instance buffer's capacity, in instances (it only grows).
+    /// The instance buffer's capacity, in instances (it only grows; where the GPU reads host
+    /// memory, that of the largest of the mapped ones, up to three of which are kept).
     pub fn instance_capacity(&self) -> u64 {
         lock(&self.instances).capacity()
     }
@@ -392,8 +393,11 @@ impl Renderer {
     /// no GPU copy of their current generation (releasing CPU copies, see [`RetainCpuData`]),
     /// writes the frame uniform, the material constants of every batch (creating texture bind
     /// groups on first use) and every instance of [`RenderBatches`] into the instance buffer
-    /// (grow-only). The writes are queued on the context's queue and reach the GPU with its
-    /// next `submit`. Writes [`FrameStats::prepare`].
+    /// (grow-only) unless extraction wrote them there already. The writes are queued on the
+    /// context's queue and reach the GPU with its next `submit`. Writes
+    /// [`FrameStats::prepare`]. Submit the frame's commands before preparing the next frame:
+    /// where the GPU reads host memory the instance buffer a frame drew from is mapped again
+    /// for later frames then (see [`RendererConfig::staged_instances`]).
     ///
     /// Reads [`RenderBatches`], [`Assets<MeshData>`], [`Assets<TextureData>`],
     /// [`DirectionalLight`], [`AmbientLight`] and [`DebugView`].
@@ -462,7 +466,7 @@ impl Renderer {
             Some(id) if id == self.id => {}
             None => {
                 let mut instances = lock(&self.instances);
-                instances.staged();
+                instances.release_mapped();
                 instances.grow.write(
                     &self.ctx.device,
                     &self.ctx.queue,
@@ -531,7 +535,7 @@ impl Renderer {
         if let Some(mut batches) = world.get_resource_mut::<RenderBatches>() {
             batches.sink = sink;
             let mut instances = lock(&self.instances);
-            instances.staged();
+            instances.release_mapped();
             instances.grow.write(
                 &self.ctx.device,
                 &self.ctx.queue,
