@@ -46,11 +46,7 @@ fn engine_frame(scene: &mut BatchingScene) -> Duration {
 /// One timed floor upload, after the same untimed move of the transforms as an engine frame.
 fn floor_frame(scene: &mut BatchingScene) -> Duration {
     scene.advance();
-    let start = Instant::now();
-    if let Err(e) = scene.floor() {
-        eprintln!("floor: {e}");
-    }
-    start.elapsed()
+    floor_frame_back_to_back(scene)
 }
 
 /// One timed floor upload right after the last one (criterion's tight loop): the source,
