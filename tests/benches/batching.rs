@@ -119,18 +119,16 @@ fn paired_summary() {
         // Alternate which goes first, so neither always runs on a warm cache.
         if n.is_multiple_of(2) {
             engine.push(engine_frame(&mut scene));
-            let stats = scene.stats();
-            extract.push(stats.extract);
-            prepare.push(stats.prepare);
             floor.push(floor_frame(&mut scene));
         } else {
             floor.push(floor_frame(&mut scene));
             engine.push(engine_frame(&mut scene));
-            let stats = scene.stats();
-            extract.push(stats.extract);
-            prepare.push(stats.prepare);
         }
         packing.push(packing_floor_frame(&mut scene));
+        // The engine frame's parts (the floors and the other world leave them as they are).
+        let stats = scene.stats();
+        extract.push(stats.extract);
+        prepare.push(stats.prepare);
         engine_staged.push(engine_frame(&mut staged));
     }
     let (e, f) = (median_ms(&mut engine), median_ms(&mut floor));

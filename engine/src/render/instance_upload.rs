@@ -49,13 +49,24 @@ impl InstanceBuffer {
         self.grow.capacity().max(mapped)
     }
 
-    /// The frame's instances did not go into a mapped buffer (they were uploaded through
-    /// staging memory): the frame draws from the staging-written buffer, and the mapped one
-    /// of the last frame is released.
-    pub(crate) fn release_mapped(&mut self) {
+    /// The frame's instances did not go into a mapped buffer: the frame draws from the
+    /// staging-written buffer, and the mapped one of the last frame is released.
+    fn release_mapped(&mut self) {
         if let Some(ring) = &mut self.mapped {
             ring.release_current();
         }
+    }
+
+    /// Uploads a frame's instances packed on the CPU through staging memory; the frame draws
+    /// from the staging-written buffer.
+    pub(crate) fn upload(
+        &mut self,
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        instances: &[InstanceData],
+    ) {
+        self.release_mapped();
+        self.grow.write(device, queue, instances, u64::MAX);
     }
 }
 
@@ -262,13 +273,13 @@ impl InstanceSink for InstanceUpload {
             fill(wgpu::WriteOnly::default());
             return true;
         };
+        // (The ring's write releases its last frame's buffer, whether it takes this one or not.)
         if let Some(ring) = &mut instances.mapped
             && ring.write(&self.device, count as u64, fill)
         {
             instances.unprepared = true;
             return true;
         }
-        instances.release_mapped();
         let Some(buffer) = instances.grow.reserve(&self.device, count as u64, u64::MAX) else {
             return false;
         };

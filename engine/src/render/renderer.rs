@@ -314,8 +314,9 @@ impl Renderer {
 
     /// The first `count` instances of the instance buffer, read back from the GPU (blocks
     /// until every submitted frame is done): what the last prepared frame drew with (until the
-    /// next extraction writes the next frame's), for tests and tools. Submit the prepared frame first (its writes happen at the next submit; this
-    /// call submits one of its own, which carries them).
+    /// next extraction writes the next frame's), for tests and tools. Submit the prepared
+    /// frame first (its writes happen at the next submit; this call submits one of its own,
+    /// which carries them).
     pub fn read_back_instances(&self, count: usize) -> Result<Vec<InstanceData>, RenderError> {
         let Some(buffer) = lock(&self.instances).drawn().cloned() else {
             return Ok(Vec::new());
@@ -327,8 +328,9 @@ impl Renderer {
     }
 
     /// Whether the last prepared frame's instances (until the next extraction: that frame's)
-    /// were written straight into a mapped instance buffer it draws from (where the GPU reads host memory, see
-    /// [`RendererConfig::staged_instances`]) rather than through staging memory.
+    /// were written straight into a mapped instance buffer it draws from (where the GPU reads
+    /// host memory, see [`RendererConfig::staged_instances`]) rather than through staging
+    /// memory.
     pub fn instances_written_in_place(&self) -> bool {
         lock(&self.instances).in_place()
     }
@@ -465,14 +467,7 @@ impl Renderer {
         match batches.uploaded_to {
             Some(id) if id == self.id => {}
             None => {
-                let mut instances = lock(&self.instances);
-                instances.release_mapped();
-                instances.grow.write(
-                    &self.ctx.device,
-                    &self.ctx.queue,
-                    &batches.instances,
-                    u64::MAX,
-                );
+                lock(&self.instances).upload(&self.ctx.device, &self.ctx.queue, &batches.instances);
             }
             // Into another renderer's buffer: extract again, into `instances`, for this one.
             Some(_) => self.extract_into_instances(world),
@@ -534,14 +529,7 @@ impl Renderer {
         }
         if let Some(mut batches) = world.get_resource_mut::<RenderBatches>() {
             batches.sink = sink;
-            let mut instances = lock(&self.instances);
-            instances.release_mapped();
-            instances.grow.write(
-                &self.ctx.device,
-                &self.ctx.queue,
-                &batches.instances,
-                u64::MAX,
-            );
+            lock(&self.instances).upload(&self.ctx.device, &self.ctx.queue, &batches.instances);
         }
     }
 
