@@ -1,6 +1,7 @@
 //! Shared fixtures of the integration tests and GPU benchmarks: the GPU context (or a clear
 //! skip), small meshes, textures and scenes.
 pub mod batching;
+pub mod terrain;
 
 use bevy_ecs::world::World;
 use engine::app::App;
@@ -118,45 +119,65 @@ pub fn textured_material(world: &mut World) -> Material {
     Material::from_textures(Some(diffuse), Some(specular), Some(glow))
 }
 
-/// A process-wide logger that keeps every record, for tests that check what was logged. Each
-/// test binary that uses it installs it once, with [`capture_logs`].
+/// A process-wide logger that keeps the records of the threads that asked for them, for tests
+/// that check what was logged: tests share one binary (and one logger), and each sees only
+/// what was logged on its own thread after its [`capture_logs`].
 #[derive(Debug)]
 pub struct LogCapture {
-    records: std::sync::Mutex<Vec<(log::Level, String)>>,
+    records: std::sync::Mutex<Vec<(std::thread::ThreadId, log::Level, String)>>,
 }
 
 static LOG_CAPTURE: LogCapture = LogCapture {
     records: std::sync::Mutex::new(Vec::new()),
 };
 
+thread_local! {
+    /// The most detailed level this thread captures; `Off` for threads that did not ask.
+    static CAPTURING: std::cell::Cell<log::LevelFilter> =
+        const { std::cell::Cell::new(log::LevelFilter::Off) };
+}
+
 impl log::Log for LogCapture {
-    fn enabled(&self, _: &log::Metadata) -> bool {
-        true
+    fn enabled(&self, metadata: &log::Metadata) -> bool {
+        metadata.level() <= CAPTURING.with(std::cell::Cell::get)
     }
     fn log(&self, record: &log::Record) {
+        if !self.enabled(record.metadata()) {
+            return;
+        }
         if let Ok(mut records) = self.records.lock() {
-            records.push((record.level(), record.args().to_string()));
+            records.push((
+                std::thread::current().id(),
+                record.level(),
+                record.args().to_string(),
+            ));
         }
     }
     fn flush(&self) {}
 }
 
-/// Installs the capturing logger at `level` (panics if another logger is installed).
+/// Captures what this thread logs at `level` and above from now on (the capturing logger is
+/// installed by the first test that asks; panics if another logger is installed).
 pub fn capture_logs(level: log::LevelFilter) {
-    log::set_logger(&LOG_CAPTURE).expect("no other logger in this test binary");
-    log::set_max_level(level);
+    static INSTALL: std::sync::Once = std::sync::Once::new();
+    INSTALL.call_once(|| {
+        log::set_logger(&LOG_CAPTURE).expect("no other logger in this test binary");
+        log::set_max_level(log::LevelFilter::Trace);
+    });
+    CAPTURING.with(|c| c.set(level));
 }
 
-/// The messages logged so far at `level` that contain `needle`.
+/// The messages this thread logged so far at `level` that contain `needle`.
 pub fn logged(level: log::Level, needle: &str) -> Vec<String> {
+    let me = std::thread::current().id();
     LOG_CAPTURE
         .records
         .lock()
         .map(|records| {
             records
                 .iter()
-                .filter(|(l, msg)| *l == level && msg.contains(needle))
-                .map(|(_, msg)| msg.clone())
+                .filter(|(thread, l, msg)| *thread == me && *l == level && msg.contains(needle))
+                .map(|(_, _, msg)| msg.clone())
                 .collect()
         })
         .unwrap_or_default()

@@ -1,5 +1,5 @@
-//! A `ChildOf` cycle is reported once, not once a frame. Its own test binary, because it
-//! installs the process-wide logger.
+//! A `ChildOf` cycle is reported once, not once a frame. It checks what its own thread
+//! logged.
 use bevy_ecs::hierarchy::ChildOf;
 use engine::{
     app::App,

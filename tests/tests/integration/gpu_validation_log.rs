@@ -1,13 +1,17 @@
 //! A wgpu validation error is logged with the label of the object at fault, and nothing panics.
-//! Its own test binary, because it installs the process-wide logger.
+//! It checks what its own thread logged.
+use engine::render::GpuContext;
 use engine_tests::{capture_logs, gpu, logged};
 
 #[test]
 fn validation_error_is_a_log_line_naming_the_label_not_a_panic() {
     capture_logs(log::LevelFilter::Warn);
-    let Some(ctx) = gpu("validation_error_is_a_log_line_naming_the_label_not_a_panic") else {
+    if gpu("validation_error_is_a_log_line_naming_the_label_not_a_panic").is_none() {
         return;
-    };
+    }
+    // A context of its own: the shared one's error count also sees the other tests' devices.
+    let ctx = GpuContext::headless_with_backends(wgpu::Backends::VULKAN)
+        .expect("a second context where the first one was made");
     let before = ctx.uncaptured_error_count();
     // A buffer with no usage at all is invalid on every device, whatever its features.
     let _buffer = ctx.device.create_buffer(&wgpu::BufferDescriptor {

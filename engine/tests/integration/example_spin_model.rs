@@ -1,7 +1,7 @@
 //! Runs the `spin_model` example (its code, included here): the model spins on the CPU, and
 //! on a GPU it renders and writes a PNG that shows the model.
 #![allow(clippy::unwrap_used)]
-#[path = "../examples/spin_model.rs"]
+#[path = "../../examples/spin_model.rs"]
 #[allow(dead_code)]
 mod spin_model;
 

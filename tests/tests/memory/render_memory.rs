@@ -12,6 +12,7 @@ use glam::Vec3;
 
 #[test]
 fn animating_100_materials_for_3000_frames_holds_memory_flat() -> Result<()> {
+    let _serial = super::serial();
     let Some(ctx) = gpu("memory_flat") else {
         return Ok(());
     };

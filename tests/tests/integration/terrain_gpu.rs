@@ -1,18 +1,15 @@
 //! GPU tests of the terrain: the shader's height function equals `TerrainData::height_at_sample`
 //! within 1e-4, the terrain drawn near and far has no cracks (no background pixel inside its
-//! silhouette) and matches its golden images, and memory stays flat while the camera moves.
+//! silhouette) and matches its golden images.
+//! (That memory stays flat while the camera moves is in the memory tests.)
 //!
 //! Without an adapter each test prints one skip line and passes, unless `ENGINE_REQUIRE_GPU=1`.
 //! `UPDATE_GOLDEN=1` rewrites `tests/golden/terrain_*.png`; a missing one fails.
 use anyhow::{Context as _, Result, bail, ensure};
-use engine::app::App;
-use engine::assets::{Assets, ColorSpace, TextureData};
-use engine::camera::Camera;
 use engine::render::passes::terrain::{TERRAIN_WGSL, TerrainUniform};
 use engine::render::{ClearColor, DirectionalLight, FrameStats, Renderer, capture_app_frame};
-use engine::terrain::{Terrain, TerrainData};
-use engine::transform::Transform;
-use engine_tests::{app, gpu, memory_test_setup, resident_bytes};
+use engine_tests::terrain::{add_terrain, camera, coloured_hills, hills};
+use engine_tests::{app, gpu};
 use glam::{Vec2, Vec3, Vec4};
 use image::RgbaImage;
 use std::path::{Path, PathBuf};
@@ -20,71 +17,6 @@ use wgpu::util::DeviceExt;
 
 const W: u32 = 256;
 const H: u32 = 160;
-
-/// Rolling hills, several octaves, 0..1.
-fn hills(side: u32, size: f32, height_scale: f32) -> TerrainData {
-    TerrainData::from_fn(side, size, height_scale, |x, z| {
-        let u = x / size * std::f32::consts::TAU;
-        let v = z / size * std::f32::consts::TAU;
-        (0.45
-            + 0.25 * (1.3 * u).sin() * (1.1 * v).cos()
-            + 0.12 * (3.7 * u + 0.4).sin() * (2.9 * v + 1.0).sin()
-            + 0.06 * (9.1 * u).cos() * (7.3 * v + 0.3).sin()
-            + 0.02 * (31.0 * u + v).sin())
-        .clamp(0.0, 1.0)
-    })
-    .expect("field")
-}
-
-/// Hills with a colour map by height (green valleys, brown slopes, no magenta anywhere) and
-/// the normal map computed from the heights.
-fn coloured_hills(side: u32, size: f32) -> TerrainData {
-    let scale = 300.0;
-    let mut t = hills(side, size, scale);
-    let n = 256u32;
-    let (mut color, mut normal) = (Vec::new(), Vec::new());
-    for j in 0..n {
-        for i in 0..n {
-            let x = size * (i as f32 / (n - 1) as f32 - 0.5);
-            let z = size * (j as f32 / (n - 1) as f32 - 0.5);
-            let h = t.height_at(x, z).unwrap_or(0.0) / scale;
-            let c = Vec3::new(60.0, 140.0, 50.0).lerp(Vec3::new(150.0, 110.0, 60.0), h);
-            color.extend([c.x as u8, c.y as u8, c.z as u8, 255]);
-            let nn = t.normal_at(x, z).unwrap_or(Vec3::Y) * 0.5 + Vec3::splat(0.5);
-            normal.extend([
-                (nn.x * 255.0) as u8,
-                (nn.y * 255.0) as u8,
-                (nn.z * 255.0) as u8,
-                255,
-            ]);
-        }
-    }
-    t.color = TextureData::from_rgba8(n, n, color, ColorSpace::Srgb);
-    t.normal = TextureData::from_rgba8(n, n, normal, ColorSpace::Linear);
-    t
-}
-
-fn add_terrain(app: &mut App, data: TerrainData) {
-    app.world_mut().init_resource::<Assets<TerrainData>>();
-    let handle = app
-        .world_mut()
-        .resource_mut::<Assets<TerrainData>>()
-        .add(data);
-    app.world_mut().spawn((
-        Terrain::new(handle),
-        Transform::from_translation(Vec3::new(0.0, -100.0, 0.0)),
-    ));
-}
-
-fn camera(app: &mut App, eye: Vec3, forward: Vec3) -> bevy_ecs::entity::Entity {
-    let mut t = Transform::from_translation(eye);
-    t.look_to(forward, Vec3::Y);
-    let cam = Camera {
-        far: 20_000.0,
-        ..Camera::default()
-    };
-    app.world_mut().spawn((cam, t)).id()
-}
 
 #[test]
 fn the_shader_height_equals_the_cpu_height_query() -> Result<()> {
@@ -407,90 +339,3 @@ fn terrain_near_and_far_has_no_cracks_and_matches_golden() -> Result<()> {
     Ok(())
 }
 
-#[test]
-fn terrain_memory_stays_flat_while_the_camera_moves() -> Result<()> {
-    let Some(ctx) = gpu("terrain_memory_stays_flat_while_the_camera_moves") else {
-        return Ok(());
-    };
-    let Some(_) = resident_bytes() else {
-        println!("SKIP terrain_memory_stays_flat_while_the_camera_moves: no /proc");
-        return Ok(());
-    };
-    let (mut renderer, target, mut app) = memory_test_setup(&ctx, 128, 64)?;
-    add_terrain(&mut app, coloured_hills(513, 2048.0));
-    let cam = camera(
-        &mut app,
-        Vec3::new(0.0, 200.0, 0.0),
-        Vec3::new(1.0, -0.3, 0.0),
-    );
-    let frame = |app: &mut App, renderer: &mut Renderer, i: u32| -> Result<()> {
-        let t = i as f32 * 0.05;
-        if let Some(mut tr) = app.world_mut().get_mut::<Transform>(cam) {
-            tr.translation = Vec3::new(
-                800.0 * t.cos(),
-                150.0 + 600.0 * (0.3 * t).sin().abs(),
-                800.0 * t.sin(),
-            );
-            tr.look_to(Vec3::new(-t.sin(), -0.3, t.cos()), Vec3::Y);
-        }
-        app.update();
-        target.render_and_wait(renderer, app.world_mut())?;
-        Ok(())
-    };
-    // Warm up over a whole loop of the path, so every buffer reached its size.
-    for i in 0..130 {
-        frame(&mut app, &mut renderer, i)?;
-    }
-    let resources = renderer.terrain_resources();
-    // 513² R32Float heights, and two 256² RGBA8 maps with their mip chains.
-    let chain: u64 = (0..9).map(|level| (256u64 >> level).pow(2) * 4).sum();
-    let expected = 513 * 513 * 4 + 2 * chain;
-    ensure!(
-        resources.0 == expected && renderer.gpu_assets().terrain_bytes == resources.0,
-        "the terrain's GPU bytes ({}) are counted in the GPU asset total ({:?}), about {expected}",
-        resources.0,
-        renderer.gpu_assets()
-    );
-    let before = resident_bytes().unwrap_or(0);
-    for i in 0..300 {
-        frame(&mut app, &mut renderer, i)?;
-    }
-    let after = resident_bytes().unwrap_or(0);
-    ensure!(
-        renderer.terrain_resources() == resources,
-        "terrain GPU resources changed: {resources:?} -> {:?}",
-        renderer.terrain_resources()
-    );
-    let growth = after.saturating_sub(before);
-    ensure!(
-        growth < 8 << 20,
-        "resident memory grew by {growth} bytes over 300 frames"
-    );
-    // Replacing the terrain frees the old GPU copy. Each copy is about 1.8 MB (513² R32Float
-    // heights, two 256² maps with mips), held in process memory on a software adapter: 24
-    // replacements that leaked would grow it by over 40 MB.
-    let handle = app
-        .world_mut()
-        .query::<&Terrain>()
-        .iter(app.world())
-        .next()
-        .map(|t| t.data)
-        .context("terrain")?;
-    let before = resident_bytes().unwrap_or(0);
-    for i in 0..24 {
-        app.world_mut()
-            .resource_mut::<Assets<TerrainData>>()
-            .replace(handle, coloured_hills(513, 2048.0));
-        frame(&mut app, &mut renderer, i)?;
-        ensure!(
-            renderer.terrain_resources().0 == resources.0,
-            "replacement {i}: the terrain's GPU bytes changed"
-        );
-    }
-    let growth = resident_bytes().unwrap_or(0).saturating_sub(before);
-    ensure!(
-        growth < 16 << 20,
-        "resident memory grew by {growth} bytes over 24 replacements: old copies kept"
-    );
-    Ok(())
-}

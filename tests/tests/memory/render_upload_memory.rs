@@ -30,6 +30,7 @@ fn noise_texture(side: u32, seed: u32) -> Result<TextureData> {
 
 #[test]
 fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result<()> {
+    let _serial = super::serial();
     let Some(ctx) = gpu("upload_memory") else {
         return Ok(());
     };
