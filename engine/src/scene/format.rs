@@ -4,6 +4,8 @@ use crate::assets::io::{MAX_TEXT_FILE_BYTES, read_regular_text_file};
 use serde::Deserialize;
 use std::path::Path;
 
+pub use crate::ron_file::line_of;
+
 /// A whole scene file.
 #[derive(Debug, Clone, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -325,32 +327,9 @@ impl SceneFile {
     }
 }
 
-/// The 1-based line where `needle` first appears in `text` outside a `//` comment, or 1.
-pub fn line_of(text: &str, needle: &str) -> usize {
-    text.lines()
-        .position(|line| {
-            let code = line.find("//").map_or(line, |at| &line[..at]);
-            code.contains(needle)
-        })
-        .map_or(1, |at| at + 1)
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    fn line_of_skips_comments_and_falls_back_to_the_first_line() {
-        let text =
-            "// the size of the field\n(\n    size: 4096.0, // size\n    height_scale: 1,\n)";
-        assert_eq!(
-            line_of(text, "size"),
-            3,
-            "the comment on line 1 is not the field"
-        );
-        assert_eq!(line_of(text, "height_scale"), 4);
-        assert_eq!(line_of(text, "missing"), 1);
-    }
 
     #[test]
     fn a_minimal_scene_parses_with_defaults_and_integers_as_floats() {
@@ -428,11 +407,5 @@ mod tests {
         );
         let without = SceneFile::parse(Path::new("s.ron"), "()");
         assert_eq!(without.map(|s| s.skybox).ok(), Some(None));
-    }
-
-    #[test]
-    fn line_of_finds_the_first_mention() {
-        assert_eq!(line_of("a\nb\n\"x\"", "\"x\""), 3);
-        assert_eq!(line_of("a", "zzz"), 1);
     }
 }

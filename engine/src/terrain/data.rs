@@ -8,6 +8,7 @@
 use super::error::TerrainError;
 use crate::assets::io::{MAX_TEXT_FILE_BYTES, MAX_TEXTURE_FILE_BYTES, read_regular_file};
 use crate::assets::{ColorSpace, TextureData, load_texture};
+use crate::ron_file::{RonFileError, RonText};
 use glam::{Vec2, Vec3};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
@@ -112,32 +113,26 @@ impl TerrainData {
         let text = String::from_utf8(bytes).map_err(|_| TerrainError::NotUtf8 {
             path: path.to_path_buf(),
         })?;
-        let desc: TerrainDescriptor =
-            ron::Options::default()
-                .from_str(&text)
-                .map_err(|e| TerrainError::Parse {
-                    path: path.to_path_buf(),
-                    line: e.span.start.line.max(1),
-                    column: e.span.start.col.max(1),
-                    source: e.code,
-                })?;
-        let line = |needle: &str| crate::scene::line_of(&text, needle);
+        let file = RonText::new(path, &text);
+        let desc: TerrainDescriptor = file.parse_with(ron::Options::default())?;
         if !(desc.size.is_finite() && desc.size > 0.0) {
-            return Err(TerrainError::BadValue {
-                path: path.to_path_buf(),
-                line: line("size"),
-                what: format!("size must be a finite number > 0, got {}", desc.size),
-            });
+            return Err(file
+                .invalid(
+                    "size",
+                    format!("size must be a finite number > 0, got {}", desc.size),
+                )
+                .into());
         }
         if !(desc.height_scale.is_finite() && desc.height_scale >= 0.0) {
-            return Err(TerrainError::BadValue {
-                path: path.to_path_buf(),
-                line: line("height_scale"),
-                what: format!(
-                    "height_scale must be a finite number >= 0, got {}",
-                    desc.height_scale
-                ),
-            });
+            return Err(file
+                .invalid(
+                    "height_scale",
+                    format!(
+                        "height_scale must be a finite number >= 0, got {}",
+                        desc.height_scale
+                    ),
+                )
+                .into());
         }
         let dir = path.parent().unwrap_or(Path::new("."));
         let height_path = dir.join(&desc.height);
@@ -246,11 +241,12 @@ fn check_field(
         });
     }
     if !(size.is_finite() && size > 0.0 && height_scale.is_finite() && height_scale >= 0.0) {
-        return Err(TerrainError::BadValue {
+        return Err(RonFileError::Invalid {
             path,
             line: 1,
-            what: format!("size ({size}) must be > 0 and height_scale ({height_scale}) >= 0"),
-        });
+            message: format!("size ({size}) must be > 0 and height_scale ({height_scale}) >= 0"),
+        }
+        .into());
     }
     Ok(())
 }

@@ -1,5 +1,6 @@
 //! [`TerrainError`]: why a terrain could not be loaded. Every variant names a file.
 use crate::assets::{FileReadError, TextureError};
+use crate::ron_file::RonFileError;
 use std::path::{Path, PathBuf};
 
 /// Why [`TerrainData::load`](super::TerrainData::load) (or a terrain built in code) failed.
@@ -14,29 +15,10 @@ pub enum TerrainError {
         /// The descriptor.
         path: PathBuf,
     },
-    /// RON syntax, a missing or unknown field, or a field of the wrong type.
-    #[error("{}:{line}:{column}: {source}", path.display())]
-    Parse {
-        /// The descriptor.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What ron said.
-        #[source]
-        source: ron::Error,
-    },
-    /// `size` or `height_scale` out of range.
-    #[error("{}:{line}: {what}", path.display())]
-    BadValue {
-        /// The descriptor.
-        path: PathBuf,
-        /// 1-based line of the field.
-        line: usize,
-        /// What is wrong.
-        what: String,
-    },
+    /// The descriptor does not parse (RON syntax, a missing or unknown field), or its `size` or
+    /// `height_scale` is out of range; names the descriptor and line.
+    #[error(transparent)]
+    Descriptor(#[from] RonFileError),
     /// The height image could not be decoded as a PNG.
     #[error("{}: cannot decode the height PNG: {source}", path.display())]
     Decode {
@@ -99,6 +81,7 @@ impl TerrainError {
     pub fn path(&self) -> &Path {
         match self {
             TerrainError::File(e) => e.path(),
+            TerrainError::Descriptor(e) => e.path(),
             TerrainError::Map(source) => match source {
                 TextureError::File(e) => e.path(),
                 TextureError::Io { path, .. }
@@ -107,8 +90,6 @@ impl TerrainError {
                 | TextureError::ZeroSize { path, .. } => path,
             },
             TerrainError::NotUtf8 { path }
-            | TerrainError::Parse { path, .. }
-            | TerrainError::BadValue { path, .. }
             | TerrainError::Decode { path, .. }
             | TerrainError::NotLuma16 { path, .. }
             | TerrainError::NotSquare { path, .. }

@@ -12,6 +12,7 @@
 //!     spawns: [(enemy: "drone", count: 8, interval: 4, ring: (90, 160), height: (-25, 25))],
 //! )
 //! ```
+use engine::ron_file::{RonFileError, RonText};
 use serde::Deserialize;
 use std::path::{Path, PathBuf};
 
@@ -25,29 +26,10 @@ pub enum CombatError {
         #[source]
         source: engine::assets::io::FileReadError,
     },
-    /// RON syntax or a field of the wrong type.
-    #[error("{}:{line}:{column}: {source}", path.display())]
-    Parse {
-        /// The scene file.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What the parser said.
-        #[source]
-        source: ron::Error,
-    },
-    /// A value that parses but makes no sense (a negative speed, an unknown weapon name).
-    #[error("{}:{line}: {message}", path.display())]
-    Invalid {
-        /// The scene file.
-        path: PathBuf,
-        /// 1-based line of the first mention of the offending name.
-        line: usize,
-        /// What is wrong.
-        message: String,
-    },
+    /// RON syntax, a field of the wrong type, or a value that parses but makes no sense (a
+    /// negative speed, an unknown weapon name); names the scene file and line.
+    #[error(transparent)]
+    File(#[from] RonFileError),
     /// An enemy's model did not load.
     #[error("{}: enemy `{enemy}`: {source}", path.display())]
     Model {
@@ -318,15 +300,7 @@ impl CombatDesc {
 
     /// Parses and checks scene text; `path` names the file in errors.
     pub fn parse(path: &Path, text: &str) -> Result<Option<Self>, CombatError> {
-        let file: GameFile = ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .from_str(text)
-            .map_err(|e| CombatError::Parse {
-                path: path.to_path_buf(),
-                line: e.span.start.line.max(1),
-                column: e.span.start.col.max(1),
-                source: e.code,
-            })?;
+        let file: GameFile = RonText::new(path, text).parse()?;
         let Some(mut desc) = file.game else {
             return Ok(None);
         };
@@ -336,16 +310,11 @@ impl CombatDesc {
     }
 
     fn check(&self, path: &Path, text: &str) -> Result<(), CombatError> {
-        let invalid = |needle: &str, message: String| CombatError::Invalid {
-            path: path.to_path_buf(),
-            line: engine::scene::line_of(text, needle),
-            message,
-        };
+        let file = RonText::new(path, text);
+        let invalid = |needle: &str, message: String| CombatError::from(file.invalid(needle, message));
         // The line of the `index`-th entry of a list of `(enemy: …)` entries.
-        let entry = |list: &str, index: usize, message: String| CombatError::Invalid {
-            path: path.to_path_buf(),
-            line: nth_entry_line(text, list, index),
-            message,
+        let entry = |list: &str, index: usize, message: String| {
+            CombatError::from(file.invalid_at(nth_entry_line(text, list, index), message))
         };
         let positive = |needle: &str, what: &str, v: f32| {
             if v.is_finite() && v > 0.0 {
