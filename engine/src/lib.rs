@@ -4,6 +4,7 @@ pub mod assets;
 pub mod camera;
 pub mod collision;
 pub mod flight;
+pub mod frame;
 pub mod hud;
 pub mod input;
 pub mod particles;

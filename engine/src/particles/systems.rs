@@ -2,7 +2,7 @@
 //! `Render`.
 use super::components::{ParticleEmitter, ParticleState};
 use crate::app::Time;
-use crate::render::Visibility;
+use crate::frame::Visibility;
 use crate::sprite::SpriteBatches;
 use crate::transform::GlobalTransform;
 use bevy_ecs::prelude::*;

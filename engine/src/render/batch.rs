@@ -2,8 +2,8 @@
 //! instanced draw per (layer, winding, mesh, submesh, material), with the per-instance matrices
 //! packed into one contiguous array ready for upload. No wgpu here: this part builds and is
 //! benchmarked without the `render` feature.
-use super::components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
-use super::resources::FrameStats;
+use super::components::{CockpitLayer, Material, MaterialKey, Mesh};
+use crate::frame::{FrameStats, Visibility};
 use crate::assets::{Aabb, Assets, Handle, MeshData};
 use crate::camera::{Camera, CameraView};
 use crate::transform::GlobalTransform;

@@ -10,7 +10,7 @@ use glam::Vec3;
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Hash)]
 #[require(
     Material,
-    Visibility,
+    crate::frame::Visibility,
     crate::transform::Transform,
     super::batch::DrawGroupCache
 )]
@@ -206,16 +206,6 @@ impl Material {
 /// A [`Material`] reduced to hashable bits; see [`Material::key`].
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub struct MaterialKey(pub [u32; 19]);
-
-/// Whether an entity is drawn. Entities without it are visible.
-#[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub enum Visibility {
-    /// Drawn.
-    #[default]
-    Visible,
-    /// Skipped by extraction.
-    Hidden,
-}
 
 /// Marks a view-model entity (the cockpit): drawn after the world with its own depth clear,
 /// so it never clips into world geometry.

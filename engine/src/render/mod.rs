@@ -43,10 +43,11 @@ pub use batch::{
     Batch, BatchKey, DrawGroupCache, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
     extract_render_batches,
 };
-pub use components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
+pub use crate::frame::{FrameStats, RenderSystems, Visibility};
+pub use components::{CockpitLayer, Material, MaterialKey, Mesh};
 pub use lod::{LOD_HYSTERESIS, MeshLod, MeshLodError, MeshLods, select_mesh_lods};
 pub use resources::{
-    AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, GpuAssetStats,
+    AmbientLight, ClearColor, DebugView, DirectionalLight, GpuAssetStats,
     RetainCpuData, ShaderError, ShaderStatus, UnknownDebugView,
 };
 pub use skybox::Skybox;
@@ -75,15 +76,7 @@ pub use texture::GpuTexture;
 
 use crate::app::{App, Plugin, Render};
 use crate::assets::{Assets, CubemapData, MeshData, TextureData};
-use bevy_ecs::schedule::{IntoScheduleConfigs, SystemSet};
-
-/// The renderer's systems, for ordering against.
-#[derive(SystemSet, Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum RenderSystems {
-    /// [`extract_render_batches`], in `Render`. Game systems that hide or show entities for
-    /// this frame run before it.
-    Extract,
-}
+use bevy_ecs::schedule::IntoScheduleConfigs;
 
 /// Adds the render resources (lights, clear colour, debug view, stats, shader status, mesh and
 /// texture assets), the level-of-detail and extraction systems, with the sprite and particle plugins

@@ -25,9 +25,10 @@ use super::pipeline::{
     sample_count_for,
 };
 use super::resources::{
-    AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, GpuAssetStats,
-    RetainCpuData, ShaderStatus,
+    AmbientLight, ClearColor, DebugView, DirectionalLight, GpuAssetStats, RetainCpuData,
+    ShaderStatus,
 };
+use crate::frame::FrameStats;
 use super::texture::{GpuTexture, UPLOAD_FLUSH_BYTES, submit_and_wait};
 use crate::assets::{Assets, Handle, MeshData, TextureData};
 use crate::hud::Hud;

@@ -2,7 +2,7 @@
 use crate::assets::{Handle, MeshData, TextureData};
 use bevy_ecs::resource::Resource;
 use glam::{Vec3, Vec4};
-use std::{fmt, str::FromStr, time::Duration};
+use std::{fmt, str::FromStr};
 
 /// The scene's one directional light.
 ///
@@ -148,34 +148,6 @@ impl FromStr for DebugView {
             .find(|v| v.name().eq_ignore_ascii_case(s.trim()))
             .ok_or_else(|| UnknownDebugView { name: s.to_owned() })
     }
-}
-
-/// What the last frame cost. `batches`, `instances` and the extract time are written by
-/// [`extract_render_batches`](super::extract_render_batches); draw calls, triangles, prepare
-/// and encode times by the renderer when it records the frame.
-#[derive(Resource, Debug, Clone, Copy, PartialEq, Eq, Default)]
-pub struct FrameStats {
-    /// Draw calls recorded (one per batch whose mesh is on the GPU).
-    pub draw_calls: u32,
-    /// Distinct (layer, winding, mesh, submesh, material) groups extracted.
-    pub batches: u32,
-    /// Instances extracted.
-    pub instances: u32,
-    /// Triangles drawn, over all instances (the terrain's included).
-    pub triangles: u64,
-    /// Triangles of the terrain's patches (part of `triangles`).
-    pub terrain_triangles: u64,
-    /// Terrain patches (CDLOD nodes or quarters) drawn.
-    pub terrain_nodes: u32,
-    /// Sprite and particle instances laid out for the sprite pass (written by
-    /// `sprite::finish_sprites`).
-    pub sprites: u32,
-    /// CPU time of extraction and batching.
-    pub extract: Duration,
-    /// CPU time of uploads (meshes, textures, materials, instances, uniforms).
-    pub prepare: Duration,
-    /// CPU time of recording the passes.
-    pub encode: Duration,
 }
 
 /// What the renderer holds on the GPU for the scene's assets, as of the last frame it drew.

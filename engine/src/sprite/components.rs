@@ -1,6 +1,6 @@
 //! Sprite data: the [`Sprite`] billboard and its optional [`SpriteAnimation`].
 use crate::assets::{Handle, TextureData};
-use crate::render::Visibility;
+use crate::frame::Visibility;
 use crate::transform::Transform;
 use bevy_ecs::prelude::*;
 use glam::{Vec2, Vec4};

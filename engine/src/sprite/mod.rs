@@ -16,7 +16,7 @@ pub use components::{AnimationMode, Sprite, SpriteAnimation, SpriteBlend, UvRect
 pub use systems::{animate_sprites, begin_sprites, extract_sprites, finish_sprites};
 
 use crate::app::{App, Plugin, Render, Update};
-use crate::render::RenderSystems;
+use crate::frame::RenderSystems;
 use bevy_ecs::schedule::{IntoScheduleConfigs, SystemSet};
 
 /// The sprite systems, for ordering against.

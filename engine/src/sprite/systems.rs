@@ -4,7 +4,7 @@ use super::batch::{SpriteBatches, SpriteInstance};
 use super::components::{Sprite, SpriteAnimation};
 use crate::app::Time;
 use crate::camera::{Camera, CameraView};
-use crate::render::{FrameStats, Visibility};
+use crate::frame::{FrameStats, Visibility};
 use crate::transform::GlobalTransform;
 use bevy_ecs::prelude::*;
 
