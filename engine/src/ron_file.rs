@@ -85,7 +85,8 @@ impl<'a> RonText<'a> {
     /// `far: Some(500)`), as scene files are written.
     pub fn parse<T: DeserializeOwned>(&self) -> Result<T, RonFileError> {
         self.parse_with(
-            ron::Options::default().with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME),
+            ron::Options::default()
+                .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME),
         )
     }
 

@@ -3,9 +3,9 @@
 //! packed into one contiguous array ready for upload. No wgpu here: this part builds and is
 //! benchmarked without the `render` feature.
 use super::components::{CockpitLayer, Material, MaterialKey, Mesh};
-use crate::frame::{FrameStats, Visibility};
 use crate::assets::{Aabb, Assets, Handle, MeshData};
 use crate::camera::{Camera, CameraView};
+use crate::frame::{FrameStats, Visibility};
 use crate::transform::GlobalTransform;
 use bevy_ecs::change_detection::{ContiguousMut, ContiguousRef, Tick};
 use bevy_ecs::prelude::*;

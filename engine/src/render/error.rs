@@ -55,6 +55,21 @@ pub enum RenderError {
         /// wgpu's message.
         message: String,
     },
+    /// [`Renderer::insert_pass_after`](super::Renderer::insert_pass_after) named a pass the
+    /// renderer does not have.
+    #[error("no render pass is labelled `{label}` (the passes: {known})")]
+    UnknownPass {
+        /// The label asked for.
+        label: String,
+        /// The labels of the renderer's passes, in order.
+        known: String,
+    },
+    /// A pass with this label is in the pass list already.
+    #[error("a render pass labelled `{label}` is in the pass list already")]
+    DuplicatePass {
+        /// The label.
+        label: &'static str,
+    },
     /// Reading a captured frame back failed.
     #[error("reading back the captured frame failed: {0}")]
     Readback(String),

@@ -5,9 +5,18 @@
 //! Frame flow: `Render` schedule → [`select_mesh_lods`] picks each [`MeshLods`] entity's mesh for
 //! its distance, [`extract_render_batches`] fills [`RenderBatches`]; then the
 //! caller (window layer, capture, tests) calls [`Renderer::render`] with a target view and a
-//! command encoder — [`Renderer::prepare`] (uploads, grow-only instance buffer) and encode
-//! (world pass, cockpit pass) — and submits. Components, resources and batching build without the `render`
-//! feature; everything that touches wgpu needs it.
+//! command encoder — [`Renderer::prepare`] (uploads, grow-only instance buffer), then each
+//! [`Pass`] of the frame's pass list ([`passes::standard`]: world, terrain, skybox, sprites,
+//! cockpit, HUD) prepares and records — and submits. A game adds passes of its own with
+//! [`Renderer::insert_pass_after`]. Components, resources and batching build without the
+//! `render` feature; everything that touches wgpu needs it.
+//!
+//! Where each concern lives: `pass.rs` (the [`Pass`] trait and what a pass is handed),
+//! `passes/` (one file per pass and the pass list), `renderer.rs` (GPU copies of assets,
+//! material constants, the frame's preparation and the loop over the passes), `pipeline.rs`
+//! (layouts, uniforms, the Phong pipelines and shader hot reload), `batch.rs` (extraction and
+//! batching; its instance sink is the seam to `instance_upload.rs`), `capture.rs` and
+//! `surface.rs` (offscreen and window targets), `context.rs` (adapter, device, queue).
 mod batch;
 mod components;
 mod lod;
@@ -29,6 +38,8 @@ mod heap;
 #[cfg(feature = "render")]
 mod instance_upload;
 #[cfg(feature = "render")]
+mod pass;
+#[cfg(feature = "render")]
 pub mod passes;
 #[cfg(feature = "render")]
 mod pipeline;
@@ -39,16 +50,16 @@ mod surface;
 #[cfg(feature = "render")]
 mod texture;
 
+pub use crate::frame::{FrameStats, RenderSystems, Visibility};
 pub use batch::{
     Batch, BatchKey, DrawGroupCache, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
     extract_render_batches,
 };
-pub use crate::frame::{FrameStats, RenderSystems, Visibility};
 pub use components::{CockpitLayer, Material, MaterialKey, Mesh};
 pub use lod::{LOD_HYSTERESIS, MeshLod, MeshLodError, MeshLods, select_mesh_lods};
 pub use resources::{
-    AmbientLight, ClearColor, DebugView, DirectionalLight, GpuAssetStats,
-    RetainCpuData, ShaderError, ShaderStatus, UnknownDebugView,
+    AmbientLight, ClearColor, DebugView, DirectionalLight, GpuAssetStats, RetainCpuData,
+    ShaderError, ShaderStatus, UnknownDebugView,
 };
 pub use skybox::Skybox;
 
@@ -63,6 +74,11 @@ pub use error::RenderError;
 #[cfg(feature = "render")]
 pub use gpu_mesh::{GpuMesh, vertex_layout};
 #[cfg(feature = "render")]
+pub use pass::{
+    ColorTarget, DrawItem, MeshDraws, Pass, PassInputs, PassStats, PrepareContext, RecordContext,
+    TargetInfo, TextureLookup,
+};
+#[cfg(feature = "render")]
 pub use pipeline::{
     BindGroupLayouts, DEPTH_FORMAT, FrameUniform, MaterialUniform, SHADERS, default_shader_dir,
     sample_count_for, validate_wgsl,
@@ -73,6 +89,10 @@ pub use renderer::{PreparedFrame, RenderTarget, Renderer, RendererConfig, SWEEP_
 pub use surface::{Acquired, SurfaceFrame, acquire, render_to_surface, surface_config};
 #[cfg(feature = "render")]
 pub use texture::GpuTexture;
+/// The wgpu the renderer is built on, for passes of a game's own (see [`Pass`]): the same
+/// version, whatever a game's own `Cargo.toml` says.
+#[cfg(feature = "render")]
+pub use wgpu;
 
 use crate::app::{App, Plugin, Render};
 use crate::assets::{Assets, CubemapData, MeshData, TextureData};

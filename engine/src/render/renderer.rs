@@ -1,7 +1,7 @@
 //! The frame: extract (done by [`extract_render_batches`](super::extract_render_batches) in the
-//! `Render` schedule) -> prepare (uploads, material constants, grow-only instance buffer) ->
-//! encode (world pass, sprite pass, cockpit pass, HUD pass) into a `&TextureView` the caller
-//! hands in, window and offscreen alike.
+//! `Render` schedule) -> prepare (uploads, material constants, grow-only instance buffer, then
+//! each pass's own [`Pass::prepare`]) -> record (each pass of the pass list, see
+//! [`passes::standard`]) into a `&TextureView` the caller hands in, window and offscreen alike.
 //!
 //! GPU copies of assets are live: meshes and textures are keyed by handle and
 //! [`Assets::generation`], so a replaced asset is uploaded again (the old copy dropped) the next
@@ -19,7 +19,10 @@ use super::grow_buffer::GrowBuffer;
 use super::instance_upload::{
     InstanceBuffer, InstanceUpload, MappedRing, SharedInstances, lock, next_renderer_id,
 };
-use super::passes::{self, ColorTarget, DrawItem, PassInputs};
+use super::pass::{
+    ColorTarget, DrawItem, MeshDraws, Pass, PassInputs, PrepareContext, RecordContext, TargetInfo,
+};
+use super::passes;
 use super::pipeline::{
     DEPTH_FORMAT, FrameUniform, MaterialUniform, PipelineKey, Pipelines, default_shader_dir,
     sample_count_for,
@@ -28,10 +31,9 @@ use super::resources::{
     AmbientLight, ClearColor, DebugView, DirectionalLight, GpuAssetStats, RetainCpuData,
     ShaderStatus,
 };
-use crate::frame::FrameStats;
 use super::texture::{GpuTexture, UPLOAD_FLUSH_BYTES, submit_and_wait};
 use crate::assets::{Assets, Handle, MeshData, TextureData};
-use crate::hud::Hud;
+use crate::frame::FrameStats;
 use crate::sprite::SpriteBatches;
 use bevy_ecs::world::World;
 use std::collections::{HashMap, HashSet};
@@ -128,9 +130,8 @@ pub struct Renderer {
     frame_bind_group: wgpu::BindGroup,
     sampler: wgpu::Sampler,
     pipelines: Pipelines,
-    skybox: passes::skybox::SkyboxPass,
-    /// The [`Terrain`](crate::terrain::Terrain): heights, maps, patch selection.
-    terrain: passes::terrain::TerrainPass,
+    /// The frame's passes, in the order they record (see [`passes::standard`]).
+    passes: Vec<Box<dyn Pass>>,
     /// `None`: a mesh without triangles (never drawn).
     meshes: HashMap<Handle<MeshData>, Resident<Option<GpuMesh>>>,
     textures: HashMap<Handle<TextureData>, Resident<GpuTexture>>,
@@ -159,13 +160,8 @@ pub struct Renderer {
     /// This renderer's identity (see [`RenderBatches::uploaded_to`]).
     id: u64,
     targets: Option<FrameTargets>,
-    /// Sprites and particles: pipelines, instances, texture bind groups (textures are
-    /// `textures`, shared with materials).
-    sprites: passes::sprites::SpritePass,
     reported_generation: u64,
     reported_errors: usize,
-    /// Draws the [`Hud`] resource over the frame.
-    hud: passes::hud::HudPass,
 }
 
 impl MaterialSlots {
@@ -252,9 +248,7 @@ impl Renderer {
         let align = u64::from(device.limits().min_uniform_buffer_offset_alignment.max(1));
         let stride = (size_of::<MaterialUniform>() as u64).div_ceil(align) * align;
         let material_slots = MaterialSlots::new(device, &layouts.constants, 16, stride);
-        let skybox = passes::skybox::SkyboxPass::new(device)?;
-        let terrain = passes::terrain::TerrainPass::new(device, &layouts.frame)?;
-        let sprites = passes::sprites::SpritePass::new(device)?;
+        let passes = passes::standard(device, &layouts.frame)?;
         Ok(Self {
             ctx: ctx.clone(),
             config,
@@ -262,8 +256,7 @@ impl Renderer {
             frame_bind_group,
             sampler,
             pipelines,
-            skybox,
-            terrain,
+            passes,
             meshes: HashMap::new(),
             textures: HashMap::new(),
             white,
@@ -289,10 +282,8 @@ impl Renderer {
             })),
             id: next_renderer_id(),
             targets: None,
-            sprites,
             reported_generation: 0,
             reported_errors: usize::MAX,
-            hud: passes::hud::HudPass::new(device),
         })
     }
 
@@ -345,24 +336,60 @@ impl Renderer {
     /// The terrain's GPU bytes (heights and maps) and its patch instance buffer capacity
     /// (grow-only): both bounded however the camera moves.
     pub fn terrain_resources(&self) -> (u64, u64) {
-        (
-            self.terrain.resident_bytes(),
-            self.terrain.instance_capacity(),
-        )
+        self.pass::<passes::terrain::TerrainPass>()
+            .map_or((0, 0), |t| (t.resident_bytes(), t.instance_capacity()))
     }
 
     /// The HUD vertex buffer's capacity, in vertices (it only grows; 0 before the first HUD).
     pub fn hud_vertex_capacity(&self) -> u64 {
-        self.hud.vertex_capacity()
+        self.pass::<passes::hud::HudPass>()
+            .map_or(0, passes::hud::HudPass::vertex_capacity)
     }
 
     /// The sprite pass's instance buffer capacity (grow-only) and texture bind groups held:
     /// both stay bounded however the sprites change.
     pub fn sprite_resources(&self) -> (u64, usize) {
-        (
-            self.sprites.instance_capacity(),
-            self.sprites.bind_group_count(),
-        )
+        self.pass::<passes::sprites::SpritePass>()
+            .map_or((0, 0), |s| (s.instance_capacity(), s.bind_group_count()))
+    }
+
+    /// The labels of the frame's passes, in the order they record.
+    pub fn pass_labels(&self) -> Vec<&'static str> {
+        self.passes.iter().map(|p| p.label()).collect()
+    }
+
+    /// The pass of type `P`, if the pass list has one (the first).
+    pub fn pass<P: Pass>(&self) -> Option<&P> {
+        self.passes
+            .iter()
+            .find_map(|p| (p.as_ref() as &dyn std::any::Any).downcast_ref::<P>())
+    }
+
+    /// The pass of type `P`, if the pass list has one (the first), to change its settings.
+    pub fn pass_mut<P: Pass>(&mut self) -> Option<&mut P> {
+        self.passes
+            .iter_mut()
+            .find_map(|p| (p.as_mut() as &mut dyn std::any::Any).downcast_mut::<P>())
+    }
+
+    /// Inserts `pass` into the frame right after the pass labelled `after` (see
+    /// [`Self::pass_labels`] and the labels in [`passes`]): after
+    /// [`passes::COCKPIT`] it draws into the resolved output over the finished scene, before it
+    /// into the frame's colour and depth with the world. Refused when no pass has that label
+    /// or one already has the new pass's.
+    pub fn insert_pass_after(&mut self, after: &str, pass: impl Pass) -> Result<(), RenderError> {
+        let label = pass.label();
+        if self.passes.iter().any(|p| p.label() == label) {
+            return Err(RenderError::DuplicatePass { label });
+        }
+        let Some(at) = self.passes.iter().position(|p| p.label() == after) else {
+            return Err(RenderError::UnknownPass {
+                label: after.to_owned(),
+                known: self.pass_labels().join(", "),
+            });
+        };
+        self.passes.insert(at + 1, Box::new(pass));
+        Ok(())
     }
 
     /// What this renderer holds on the GPU for the scene's assets now (also written to the
@@ -377,8 +404,12 @@ impl Renderer {
             mesh_bytes: meshes.map(|m| m.bytes).sum(),
             texture_bytes: self.textures.values().map(|t| t.gpu.bytes).sum(),
             material_bytes: self.material_slots.buffer.size(),
-            skybox_bytes: self.skybox.resident_bytes(),
-            terrain_bytes: self.terrain.resident_bytes(),
+            skybox_bytes: self
+                .pass::<passes::skybox::SkyboxPass>()
+                .map_or(0, passes::skybox::SkyboxPass::resident_bytes),
+            terrain_bytes: self
+                .pass::<passes::terrain::TerrainPass>()
+                .map_or(0, passes::terrain::TerrainPass::resident_bytes),
         }
     }
 
@@ -482,12 +513,6 @@ impl Renderer {
         let Some(batches) = world.get_resource::<RenderBatches>() else {
             return Err(RenderError::MissingRenderPlugin);
         };
-        self.sprites.prepare(
-            &self.ctx.device,
-            &self.ctx.queue,
-            world.get_resource::<SpriteBatches>(),
-            batches.camera.as_ref(),
-        );
         let prepared = PreparedFrame {
             batches: batches.batches.len() as u32,
             instances: count as u32,
@@ -534,20 +559,21 @@ impl Renderer {
         }
     }
 
-    /// Prepares this frame (see [`Self::prepare`]) and records it into `encoder`, drawing into
-    /// `target`: the world pass, the cockpit pass, then the [`Hud`] (if the resource exists and
-    /// has elements) straight into `target.view`. The caller submits the encoder (and may
-    /// record an overlay into the same encoder first, e.g. egui into the surface's linear
-    /// view); that submit also carries out the prepared writes. Writes [`FrameStats`],
-    /// [`GpuAssetStats`] and [`ShaderStatus`].
+    /// Prepares this frame (see [`Self::prepare`]), lets every pass of the pass list prepare,
+    /// and records the passes into `encoder`, drawing into `target` (see [`passes::standard`]
+    /// for the order: world, terrain, skybox, sprites, cockpit, HUD). The caller submits the
+    /// encoder (and may record an overlay into the same encoder first, e.g. egui into the
+    /// surface's linear view); that submit also carries out the prepared writes. Writes
+    /// [`FrameStats`], [`GpuAssetStats`] and [`ShaderStatus`].
     ///
     /// Reads [`RenderBatches`] (filled in `Render` by
     /// [`extract_render_batches`](super::extract_render_batches)), [`Assets<MeshData>`],
     /// [`Assets<TextureData>`] (and releases the CPU data of what it uploads, see
     /// [`RetainCpuData`]), [`DirectionalLight`], [`AmbientLight`], [`ClearColor`],
-    /// [`DebugView`], [`Hud`], [`Skybox`](super::Skybox) and its cubemap (see
-    /// [`passes::skybox`]); every [`SWEEP_INTERVAL`] frames at most, the `Mesh` and `Material` of
-    /// every entity, to free what none uses.
+    /// [`DebugView`], and what each pass reads (the [`Hud`](crate::hud::Hud), the
+    /// [`Skybox`](super::Skybox) and its cubemap, the [`Terrain`](crate::terrain::Terrain),
+    /// [`SpriteBatches`]); every [`SWEEP_INTERVAL`] frames at most, the `Mesh` and `Material`
+    /// of every entity, to free what none uses.
     pub fn render(
         &mut self,
         world: &mut World,
@@ -573,6 +599,12 @@ impl Renderer {
             .config
             .samples
             .unwrap_or_else(|| sample_count_for(&self.ctx.adapter, target.format));
+        let info = TargetInfo {
+            format: target.format,
+            samples,
+            width: target.width,
+            height: target.height,
+        };
         self.ensure_targets(target, samples);
         let keys = [wgpu::FrontFace::Cw, wgpu::FrontFace::Ccw].map(|front_face| PipelineKey {
             format: target.format,
@@ -582,22 +614,24 @@ impl Renderer {
         for key in keys {
             self.pipelines.get(&self.ctx.device, key);
         }
-        let Some(batches) = world.get_resource::<RenderBatches>() else {
-            return Err(RenderError::MissingRenderPlugin);
-        };
-        let camera_present = batches.camera.is_some();
-        let camera = batches.camera;
-        if self
-            .skybox
-            .prepare(&self.ctx, world, camera.as_ref(), target.format, samples)
-        {
-            self.trim_heap = super::heap::TRIM_FRAMES;
-            self.log_gpu_assets();
+        let camera = world
+            .get_resource::<RenderBatches>()
+            .ok_or(RenderError::MissingRenderPlugin)?
+            .camera;
+        let mut uploaded = false;
+        for pass in &mut self.passes {
+            let mut ctx = PrepareContext {
+                gpu: &self.ctx,
+                world: &mut *world,
+                camera,
+                target: info,
+                frame_layout: &self.pipelines.layouts().frame,
+                uploaded: false,
+            };
+            pass.prepare(&mut ctx)?;
+            uploaded |= ctx.uploaded;
         }
-        if self
-            .terrain
-            .prepare(&self.ctx, world, camera.as_ref(), target.format, samples)
-        {
+        if uploaded {
             self.trim_heap = super::heap::TRIM_FRAMES;
             self.log_gpu_assets();
         }
@@ -608,12 +642,11 @@ impl Renderer {
         let count = batches.instance_count() as u64;
         let instance_buffer = lock(&self.instances).drawn().cloned();
 
-        // Encode.
+        // Record.
         let encode_start = Instant::now();
         let mut world_items = Vec::new();
         let mut cockpit_items = Vec::new();
-        let mut triangles = 0u64;
-        if camera_present {
+        if camera.is_some() {
             for (i, batch) in batches.batches.iter().enumerate() {
                 let Some(Resident {
                     gpu: Some(mesh), ..
@@ -637,8 +670,6 @@ impl Renderer {
                 if indices.is_empty() {
                     continue;
                 }
-                triangles +=
-                    u64::from(indices.len() as u32 / 3) * u64::from(batch.instances.len() as u32);
                 let item = DrawItem {
                     pipeline,
                     textures,
@@ -653,12 +684,6 @@ impl Renderer {
                 }
             }
         }
-        let inputs = PassInputs {
-            frame: &self.frame_bind_group,
-            constants: &self.material_slots.bind_group,
-            instances: instance_buffer.as_ref().filter(|_| count > 0),
-            one_draw_per_instance: self.config.one_draw_per_instance,
-        };
         let targets = self
             .targets
             .as_ref()
@@ -678,60 +703,56 @@ impl Renderer {
             .copied()
             .unwrap_or_default()
             .0;
-        let clear = wgpu::Color {
-            r: f64::from(clear.x),
-            g: f64::from(clear.y),
-            b: f64::from(clear.z),
-            a: f64::from(clear.w),
+        let texture_assets = world.get_resource::<Assets<TextureData>>();
+        let textures = &self.textures;
+        let resolve = |h: Handle<TextureData>| {
+            let r = textures.get(&h)?;
+            (texture_assets.and_then(|a| a.generation(h)) == Some(r.generation))
+                .then_some(((h.index(), r.generation), &r.gpu.view))
         };
-        let sky = self.skybox.draw_item(target.format, samples);
-        let terrain = self.terrain.draw_item(target.format, samples);
-        let terrain_frame = terrain.map_or_else(Default::default, |_| self.terrain.frame());
-        let mut draw_calls = passes::world::record(
+        let mut ctx = RecordContext {
+            gpu: &self.ctx,
             encoder,
+            target: info,
             color,
-            &targets.depth,
-            clear,
-            inputs,
-            &world_items,
-            terrain.as_ref(),
-            sky.as_ref(),
-        );
-        if let Some(sprites) = world
-            .get_resource::<SpriteBatches>()
-            .filter(|_| camera_present)
-        {
-            let texture_assets = world.get_resource::<Assets<TextureData>>();
-            let textures = &self.textures;
-            let resolve = |h: Handle<TextureData>| {
-                let r = textures.get(&h)?;
-                (texture_assets.and_then(|a| a.generation(h)) == Some(r.generation))
-                    .then_some(((h.index(), r.generation), &r.gpu.view))
-            };
-            draw_calls += self.sprites.record(
-                &self.ctx.device,
-                encoder,
-                color,
-                &targets.depth,
-                (target.format, samples),
-                &sprites.draws,
-                &resolve,
-                &self.white.view,
-                self.frame,
-            );
-        }
-        draw_calls +=
-            passes::cockpit::record(encoder, color, &targets.depth, inputs, &cockpit_items);
-        if let Some(hud) = world.get_resource::<Hud>() {
-            let size = [target.width, target.height];
-            self.hud
-                .record(&self.ctx, encoder, target.view, target.format, size, hud);
+            depth: &targets.depth,
+            output: target.view,
+            clear: wgpu::Color {
+                r: f64::from(clear.x),
+                g: f64::from(clear.y),
+                b: f64::from(clear.z),
+                a: f64::from(clear.w),
+            },
+            camera,
+            meshes: MeshDraws {
+                inputs: PassInputs {
+                    frame: &self.frame_bind_group,
+                    constants: &self.material_slots.bind_group,
+                    instances: instance_buffer.as_ref().filter(|_| count > 0),
+                    one_draw_per_instance: self.config.one_draw_per_instance,
+                },
+                world: &world_items,
+                cockpit: &cockpit_items,
+            },
+            textures: &resolve,
+            white: &self.white.view,
+            frame: self.frame,
+        };
+        let (mut draw_calls, mut triangles) = (0, 0);
+        for pass in &mut self.passes {
+            let recorded = pass.record(&mut ctx);
+            draw_calls += recorded.draw_calls;
+            triangles += recorded.triangles;
         }
         let encode = encode_start.elapsed();
+        let terrain_frame = self
+            .pass::<passes::terrain::TerrainPass>()
+            .map(passes::terrain::TerrainPass::frame)
+            .unwrap_or_default();
 
         if let Some(mut stats) = world.get_resource_mut::<FrameStats>() {
             stats.draw_calls = draw_calls;
-            stats.triangles = triangles + terrain_frame.triangles;
+            stats.triangles = triangles;
             stats.terrain_triangles = terrain_frame.triangles;
             stats.terrain_nodes = terrain_frame.nodes;
             stats.encode = encode;
@@ -943,7 +964,9 @@ impl Renderer {
                     let index = h.index();
                     self.texture_sets
                         .retain(|key, _| key.iter().all(|&(i, _)| i != index));
-                    self.sprites.forget_texture(index);
+                    if let Some(sprites) = self.pass_mut::<passes::sprites::SpritePass>() {
+                        sprites.forget_texture(index);
+                    }
                 }
             }
         }
@@ -1111,12 +1134,17 @@ impl Renderer {
                             .any(|(h, t)| h.index() == i && t.generation == g)
                 })
         });
-        self.sprites.retain_bind_groups(|(i, g), last_used| {
-            frame.saturating_sub(last_used) < SWEEP_INTERVAL
-                && textures
-                    .iter()
-                    .any(|(h, t)| h.index() == i && t.generation == g)
+        let sprites = self.passes.iter_mut().find_map(|p| {
+            (p.as_mut() as &mut dyn std::any::Any).downcast_mut::<passes::sprites::SpritePass>()
         });
+        if let Some(sprites) = sprites {
+            sprites.retain_bind_groups(|(i, g), last_used| {
+                frame.saturating_sub(last_used) < SWEEP_INTERVAL
+                    && textures
+                        .iter()
+                        .any(|(h, t)| h.index() == i && t.generation == g)
+            });
+        }
         self.warned_released.clear();
     }
 

@@ -311,7 +311,8 @@ impl CombatDesc {
 
     fn check(&self, path: &Path, text: &str) -> Result<(), CombatError> {
         let file = RonText::new(path, text);
-        let invalid = |needle: &str, message: String| CombatError::from(file.invalid(needle, message));
+        let invalid =
+            |needle: &str, message: String| CombatError::from(file.invalid(needle, message));
         // The line of the `index`-th entry of a list of `(enemy: …)` entries.
         let entry = |list: &str, index: usize, message: String| {
             CombatError::from(file.invalid_at(nth_entry_line(text, list, index), message))

@@ -255,4 +255,3 @@ fn a_particle_burst_at_frame_20_matches_its_golden_image() -> Result<()> {
     );
     check_golden("particle_burst", &shots[0])
 }
-

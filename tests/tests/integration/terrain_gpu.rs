@@ -338,4 +338,3 @@ fn terrain_near_and_far_has_no_cracks_and_matches_golden() -> Result<()> {
     ensure!(failures.is_empty(), "{}", failures.join("\n"));
     Ok(())
 }
-

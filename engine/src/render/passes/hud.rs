@@ -7,7 +7,9 @@
 //! records nothing: no pass, no buffer bound.
 use crate::hud::{Hud, HudVertex};
 use crate::render::context::GpuContext;
+use crate::render::error::RenderError;
 use crate::render::grow_buffer::GrowBuffer;
+use crate::render::pass::{Pass, PassStats, PrepareContext, RecordContext};
 use crate::render::pipeline::{
     HUD_SHADER, PipelineSpec, create_module, create_render_pipeline_checked,
 };
@@ -41,6 +43,10 @@ pub struct HudPass {
     /// Per target format; `None` where building failed (logged once, not retried).
     pipelines: HashMap<wgpu::TextureFormat, Option<wgpu::RenderPipeline>>,
     vertices: GrowBuffer<HudVertex>,
+    /// Vertices written by the last `update` (0: nothing to draw).
+    count: u64,
+    /// The format they were written for.
+    format: Option<wgpu::TextureFormat>,
 }
 
 impl HudPass {
@@ -97,6 +103,8 @@ impl HudPass {
                 wgpu::BufferUsages::VERTEX,
                 MIN_VERTEX_CAPACITY,
             ),
+            count: 0,
+            format: None,
         }
     }
 
@@ -106,22 +114,19 @@ impl HudPass {
     }
 
     /// Writes `hud`'s vertices and the target size (queued on the context's queue, so they
-    /// reach the GPU with the caller's next submit) and records the HUD pass into `encoder`,
-    /// drawing into `view` (`format`, `size` = width and height in pixels). Records nothing
-    /// when `hud` is empty. Returns the draw calls (0 or 1).
-    pub fn record(
+    /// reach the GPU with the caller's next submit) for [`Pass::record`] to draw into a
+    /// `format` target of `size` (width and height in pixels). An empty HUD draws nothing.
+    pub fn update(
         &mut self,
         ctx: &GpuContext,
-        encoder: &mut wgpu::CommandEncoder,
-        view: &wgpu::TextureView,
         format: wgpu::TextureFormat,
         size: [u32; 2],
-        hud: &Hud,
-    ) -> u32 {
-        let vertices = hud.vertices();
-        if vertices.is_empty() {
-            return 0;
-        }
+        hud: Option<&Hud>,
+    ) {
+        self.count = 0;
+        let Some(vertices) = hud.map(Hud::vertices).filter(|v| !v.is_empty()) else {
+            return;
+        };
         let device = &ctx.device;
         // A HUD larger than the device's biggest buffer draws what fits, whole triangles.
         let stride = size_of::<HudVertex>() as u64;
@@ -133,48 +138,23 @@ impl HudPass {
                 vertices.len()
             );
         }
-        if count == 0 {
-            return 0;
+        if count == 0 || !self.ensure_pipeline(device, format) {
+            return;
         }
-        if !self.ensure_pipeline(device, format) {
-            return 0;
+        if self
+            .vertices
+            .write(device, &ctx.queue, &vertices[..count as usize], fits)
+            .is_none()
+        {
+            return;
         }
-        let Some(Some(pipeline)) = self.pipelines.get(&format) else {
-            return 0;
-        };
-        let Some(buffer) =
-            self.vertices
-                .write(device, &ctx.queue, &vertices[..count as usize], fits)
-        else {
-            return 0;
-        };
         let uniform = HudUniform {
             target_size: [size[0] as f32, size[1] as f32, 0.0, 0.0],
         };
         ctx.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
-
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("hud pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: None,
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
-        pass.set_pipeline(pipeline);
-        pass.set_bind_group(0, &self.bind_group, &[]);
-        pass.set_vertex_buffer(0, buffer.slice(..count * stride));
-        pass.draw(0..count as u32, 0..1);
-        1
+        self.count = count;
+        self.format = Some(format);
     }
 
     /// Builds the pipeline for `format` on first use; `false` if that failed (now or before).
@@ -193,6 +173,57 @@ impl HudPass {
                 }
             })
             .is_some()
+    }
+}
+
+impl Pass for HudPass {
+    fn label(&self) -> &'static str {
+        super::HUD
+    }
+
+    fn prepare(&mut self, ctx: &mut PrepareContext<'_>) -> Result<(), RenderError> {
+        let size = [ctx.target.width, ctx.target.height];
+        self.update(
+            ctx.gpu,
+            ctx.target.format,
+            size,
+            ctx.world.get_resource::<Hud>(),
+        );
+        Ok(())
+    }
+
+    fn record(&mut self, ctx: &mut RecordContext<'_>) -> PassStats {
+        let (Some(format), Some(buffer)) = (self.format, self.vertices.buffer()) else {
+            return PassStats::default();
+        };
+        let Some(Some(pipeline)) = self.pipelines.get(&format).filter(|_| self.count > 0) else {
+            return PassStats::default();
+        };
+        let mut pass = ctx.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("hud pass"),
+            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
+                view: ctx.output,
+                depth_slice: None,
+                resolve_target: None,
+                ops: wgpu::Operations {
+                    load: wgpu::LoadOp::Load,
+                    store: wgpu::StoreOp::Store,
+                },
+            })],
+            depth_stencil_attachment: None,
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(pipeline);
+        pass.set_bind_group(0, &self.bind_group, &[]);
+        let stride = size_of::<HudVertex>() as u64;
+        pass.set_vertex_buffer(0, buffer.slice(..self.count * stride));
+        pass.draw(0..self.count as u32, 0..1);
+        PassStats {
+            draw_calls: 1,
+            triangles: 0,
+        }
     }
 }
 

@@ -1,5 +1,5 @@
-//! The skybox: the [`Skybox`] resource's cubemap on the GPU, its pipeline, and the draw that
-//! the world pass records after the world's geometry.
+//! The skybox pass: the [`Skybox`] resource's cubemap on the GPU, its pipeline, and the draw
+//! that follows the world's geometry and the terrain.
 //!
 //! One full-screen triangle at the far plane (depth 1) is tested `LessEqual` against the
 //! cleared depth without writing it, so it fills exactly the pixels no geometry covered. Each
@@ -12,6 +12,8 @@
 //! is uploaded and the previous copy dropped; a removed [`Skybox`] drops it too. The CPU texels
 //! are released after the upload (the GPU copy is the only one the renderer needs).
 use super::super::context::GpuContext;
+use super::super::error::RenderError;
+use super::super::pass::{Pass, PassStats, PrepareContext, RecordContext};
 use super::super::pipeline::create_module;
 use super::super::resources::ShaderError;
 use super::super::skybox::Skybox;
@@ -54,7 +56,7 @@ impl SkyUniform {
     }
 }
 
-/// The skybox's draw for one frame, handed to the world pass.
+/// The skybox's draw for one frame.
 #[derive(Debug, Clone, Copy)]
 pub struct SkyboxDraw<'a> {
     /// The pipeline for the frame's colour format and sample count.
@@ -70,6 +72,37 @@ pub fn draw(pass: &mut wgpu::RenderPass<'_>, sky: &SkyboxDraw<'_>) -> u32 {
     pass.set_bind_group(0, sky.bind_group, &[]);
     pass.draw(0..3, 0..1);
     1
+}
+
+impl Pass for SkyboxPass {
+    fn label(&self) -> &'static str {
+        super::SKYBOX
+    }
+
+    fn prepare(&mut self, ctx: &mut PrepareContext<'_>) -> Result<(), RenderError> {
+        let (format, samples) = (ctx.target.format, ctx.target.samples);
+        if self.update(ctx.gpu, ctx.world, ctx.camera.as_ref(), format, samples) {
+            ctx.note_upload();
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, ctx: &mut RecordContext<'_>) -> PassStats {
+        let Some(sky) = self.draw_item(ctx.target.format, ctx.target.samples) else {
+            return PassStats::default();
+        };
+        let mut pass = super::load_pass(
+            ctx.encoder,
+            "skybox pass",
+            ctx.color,
+            ctx.depth,
+            wgpu::StoreOp::Store,
+        );
+        PassStats {
+            draw_calls: draw(&mut pass, &sky),
+            triangles: 0,
+        }
+    }
 }
 
 /// The uploaded cubemap of the current [`Skybox`].
@@ -181,7 +214,7 @@ impl SkyboxPass {
     /// is gone), builds the pipeline for `format`/`samples` on first use and writes the
     /// uniform for `camera`. Reads [`Skybox`] and [`Assets<CubemapData>`]; releases the CPU
     /// texels of what it uploads. Returns whether it uploaded a cubemap.
-    pub fn prepare(
+    pub fn update(
         &mut self,
         ctx: &GpuContext,
         world: &mut World,
@@ -223,7 +256,7 @@ impl SkyboxPass {
         uploaded
     }
 
-    /// The draw for this frame, when [`Self::prepare`] found a sky to draw.
+    /// The draw for this frame, when [`Self::update`] found a sky to draw.
     pub fn draw_item(&self, format: wgpu::TextureFormat, samples: u32) -> Option<SkyboxDraw<'_>> {
         if !self.active {
             return None;

@@ -11,7 +11,9 @@
 //! renderer freed or replaced.
 use super::ColorTarget;
 use crate::camera::CameraView;
+use crate::render::error::RenderError;
 use crate::render::grow_buffer::GrowBuffer;
+use crate::render::pass::{Pass, PassStats, PrepareContext, RecordContext};
 use crate::render::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
 use crate::render::resources::ShaderError;
 use crate::sprite::{SpriteBatches, SpriteBlend, SpriteDraw, SpriteInstance};
@@ -69,6 +71,8 @@ pub struct SpritePass {
     bind_groups: HashMap<SpriteTextureKey, CachedBindGroup>,
     /// Pipeline build errors, logged once each.
     pub errors: Vec<ShaderError>,
+    /// This frame's draws (copied from [`SpriteBatches`] by [`Pass::prepare`]).
+    draws: Vec<SpriteDraw>,
 }
 
 impl SpritePass {
@@ -151,6 +155,7 @@ impl SpritePass {
             count: 0,
             bind_groups: HashMap::new(),
             errors: Vec::new(),
+            draws: Vec::new(),
         })
     }
 
@@ -166,7 +171,7 @@ impl SpritePass {
 
     /// Queues this frame's camera axes and instances (growing the instance buffer to the
     /// next power of two when they do not fit). Nothing is written without a camera.
-    pub fn prepare(
+    pub fn update(
         &mut self,
         device: &wgpu::Device,
         queue: &wgpu::Queue,
@@ -231,7 +236,7 @@ impl SpritePass {
     /// `white`). `frame` is the renderer's frame counter (for the bind group sweep). Returns
     /// the draw calls.
     #[allow(clippy::too_many_arguments)]
-    pub fn record<'t>(
+    pub fn record_draws<'t>(
         &mut self,
         device: &wgpu::Device,
         encoder: &mut wgpu::CommandEncoder,
@@ -348,6 +353,47 @@ impl SpritePass {
     /// (it was replaced or freed).
     pub fn forget_texture(&mut self, index: u32) {
         self.bind_groups.retain(|&(i, _), _| i != index);
+    }
+}
+
+impl Pass for SpritePass {
+    fn label(&self) -> &'static str {
+        super::SPRITES
+    }
+
+    fn prepare(&mut self, ctx: &mut PrepareContext<'_>) -> Result<(), RenderError> {
+        let batches = ctx.world.get_resource::<SpriteBatches>();
+        self.update(
+            &ctx.gpu.device,
+            &ctx.gpu.queue,
+            batches,
+            ctx.camera.as_ref(),
+        );
+        self.draws.clear();
+        if let Some(batches) = batches.filter(|_| self.count > 0) {
+            self.draws.extend_from_slice(&batches.draws);
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, ctx: &mut RecordContext<'_>) -> PassStats {
+        let draws = std::mem::take(&mut self.draws);
+        let draw_calls = self.record_draws(
+            &ctx.gpu.device,
+            ctx.encoder,
+            ctx.color,
+            ctx.depth,
+            (ctx.target.format, ctx.target.samples),
+            &draws,
+            ctx.textures,
+            ctx.white,
+            ctx.frame,
+        );
+        self.draws = draws;
+        PassStats {
+            draw_calls,
+            triangles: 0,
+        }
     }
 }
 

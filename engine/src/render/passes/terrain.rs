@@ -1,6 +1,6 @@
 //! The terrain pass: the [`Terrain`] entity's heightfield on the GPU, the CDLOD selection for
-//! the frame's camera, and the instanced draw that the world pass records after the opaque
-//! meshes (same depth buffer, same MSAA target) and before the sky.
+//! the frame's camera, and the instanced draw that follows the world pass's opaque meshes
+//! (same depth buffer, same MSAA target) and comes before the sky.
 //!
 //! One shared grid mesh of `grid` × `grid` quads, its indices ordered by quadrant so a quarter
 //! of a node is an index range, is drawn once per selected [`Patch`]: at most five instanced
@@ -16,7 +16,9 @@
 //! [`Terrain::height_at`]). New LOD settings rebuild only the quadtree. Patch instances go
 //! through a grow-only buffer, so a steady frame allocates nothing.
 use super::super::context::GpuContext;
+use super::super::error::RenderError;
 use super::super::grow_buffer::GrowBuffer;
+use super::super::pass::{Pass, PassStats, PrepareContext, RecordContext};
 use super::super::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
 use super::super::resources::ShaderError;
 use super::super::texture::{BandedUpload, GpuTexture, submit_and_wait};
@@ -138,7 +140,7 @@ struct ResidentTerrain {
     bytes: u64,
 }
 
-/// This frame's terrain draw, handed to the world pass.
+/// This frame's terrain draw.
 #[derive(Debug, Clone, Copy)]
 pub struct TerrainDraw<'a> {
     pipeline: &'a wgpu::RenderPipeline,
@@ -277,7 +279,7 @@ impl TerrainPass {
     /// dropping it when there is none), selects the patches for `camera` (culled against its
     /// frustum), writes them and the uniform. Reads [`Terrain`], [`GlobalTransform`] and
     /// [`Assets<TerrainData>`]. Returns whether it uploaded.
-    pub fn prepare(
+    pub fn update(
         &mut self,
         ctx: &GpuContext,
         world: &mut World,
@@ -403,7 +405,7 @@ impl TerrainPass {
         uploaded
     }
 
-    /// The draw for this frame, when [`Self::prepare`] selected patches to draw.
+    /// The draw for this frame, when [`Self::update`] selected patches to draw.
     pub fn draw_item(&self, format: wgpu::TextureFormat, samples: u32) -> Option<TerrainDraw<'_>> {
         if !self.active {
             return None;
@@ -569,7 +571,38 @@ impl TerrainPass {
     }
 }
 
-/// Records the terrain into the open world pass: one instanced draw per group.
+impl Pass for TerrainPass {
+    fn label(&self) -> &'static str {
+        super::TERRAIN
+    }
+
+    fn prepare(&mut self, ctx: &mut PrepareContext<'_>) -> Result<(), RenderError> {
+        let (format, samples) = (ctx.target.format, ctx.target.samples);
+        if self.update(ctx.gpu, ctx.world, ctx.camera.as_ref(), format, samples) {
+            ctx.note_upload();
+        }
+        Ok(())
+    }
+
+    fn record(&mut self, ctx: &mut RecordContext<'_>) -> PassStats {
+        let Some(t) = self.draw_item(ctx.target.format, ctx.target.samples) else {
+            return PassStats::default();
+        };
+        let mut pass = super::load_pass(
+            ctx.encoder,
+            "terrain pass",
+            ctx.color,
+            ctx.depth,
+            wgpu::StoreOp::Store,
+        );
+        PassStats {
+            draw_calls: draw(&mut pass, ctx.meshes.inputs.frame, &t),
+            triangles: self.frame.triangles,
+        }
+    }
+}
+
+/// Records the terrain into an open pass: one instanced draw per group.
 pub fn draw(pass: &mut wgpu::RenderPass<'_>, frame: &wgpu::BindGroup, t: &TerrainDraw<'_>) -> u32 {
     pass.set_pipeline(t.pipeline);
     pass.set_bind_group(0, frame, &[]);
