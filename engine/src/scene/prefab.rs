@@ -31,8 +31,14 @@ impl Prefab {
         init_resources(world);
         let path = path.as_ref();
         let mut warnings = Vec::new();
-        let (handle, materials) = load_model(world, path, &mut warnings)?;
-        let parts = model_parts(world, handle, &materials, overrides, &mut warnings);
+        let model = load_model(world, path, &mut warnings)?;
+        let parts = model_parts(
+            world,
+            model.mesh,
+            &model.materials,
+            overrides,
+            &mut warnings,
+        );
         for w in &warnings {
             log::warn!("{w}");
         }

@@ -79,16 +79,28 @@ pub(crate) fn import_model(path: &Path) -> Result<ImportedModel, ModelError> {
     }
 }
 
+/// A model in the stores: what [`load_model`] returns.
+#[derive(Debug, Clone)]
+pub(crate) struct LoadedModel {
+    /// The mesh, in [`Assets<MeshData>`].
+    pub mesh: Handle<MeshData>,
+    /// Its MTL materials, one per submesh slot (not yet with their textures loaded).
+    pub materials: Vec<assets::Material>,
+}
+
 /// The mesh and MTL materials of the model at `path`, imported the first time only (then shared
 /// through the [`ModelCache`]). Import warnings go to `warnings`.
 pub(crate) fn load_model(
     world: &mut World,
     path: &Path,
     warnings: &mut Vec<String>,
-) -> Result<(Handle<MeshData>, Vec<assets::Material>), ModelError> {
+) -> Result<LoadedModel, ModelError> {
     let key = ModelCache::key(path);
     if let Some(hit) = world.resource::<ModelCache>().models.get(&key) {
-        return Ok((hit.mesh, hit.materials.clone()));
+        return Ok(LoadedModel {
+            mesh: hit.mesh,
+            materials: hit.materials.clone(),
+        });
     }
     let ImportedModel {
         mesh,
@@ -107,7 +119,10 @@ pub(crate) fn load_model(
             warnings: import_warnings,
         },
     );
-    Ok((handle, materials))
+    Ok(LoadedModel {
+        mesh: handle,
+        materials,
+    })
 }
 
 /// The drawable parts of the loaded mesh `handle` whose slots have the MTL materials `mtl`.

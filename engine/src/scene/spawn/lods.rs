@@ -39,7 +39,7 @@ impl Loader<'_> {
                     }
                 })
             };
-            let (base, _) = load(self, &desc.mesh)?;
+            let base = load(self, &desc.mesh)?.mesh;
             // The material name of each submesh, in order: what a level must repeat.
             let materials = |this: &Self, h| {
                 this.world
@@ -61,7 +61,7 @@ impl Loader<'_> {
             let want = materials(self, base);
             let mut levels = Vec::with_capacity(desc.levels.len());
             for (file, distance) in &desc.levels {
-                let (mesh, _) = load(self, file)?;
+                let mesh = load(self, file)?.mesh;
                 let got = materials(self, mesh);
                 if want != got {
                     return Err(invalid(
@@ -87,7 +87,7 @@ impl Loader<'_> {
                 let file = desc
                     .levels
                     .get(level.saturating_sub(1))
-                    .map_or(desc.mesh.as_str(), |l| l.0.as_str());
+                    .map_or(desc.mesh.as_str(), |(file, _)| file.as_str());
                 invalid(self, file, e.to_string())
             })?;
             if lods.insert(base, chain).is_some() {

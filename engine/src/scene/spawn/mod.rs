@@ -60,11 +60,11 @@ pub fn spawn_model(
 ) -> Result<Entity, SceneError> {
     init_resources(world);
     let mut warnings = Vec::new();
-    let (handle, materials) = load_model(world, path.as_ref(), &mut warnings)?;
+    let model = load_model(world, path.as_ref(), &mut warnings)?;
     let parts = model_parts(
         world,
-        handle,
-        &materials,
+        model.mesh,
+        &model.materials,
         &MaterialOverrides::default(),
         &mut warnings,
     );

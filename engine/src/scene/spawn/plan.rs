@@ -273,12 +273,13 @@ impl Loader<'_> {
     }
 
     fn plan_scatter(&mut self, s: &ScatterDesc, plans: &mut Vec<Plan>) -> Result<(), SceneError> {
-        let numbers = [s.radius.0, s.radius.1, s.scale.0, s.scale.1, s.flatten_y];
+        let ((radius_min, radius_max), (scale_min, scale_max)) = (s.radius, s.scale);
+        let numbers = [radius_min, radius_max, scale_min, scale_max, s.flatten_y];
         if !numbers.iter().all(|v| v.is_finite())
-            || s.radius.0 < 0.0
-            || s.radius.1 < s.radius.0
-            || s.scale.0 <= 0.0
-            || s.scale.1 < s.scale.0
+            || radius_min < 0.0
+            || radius_max < radius_min
+            || scale_min <= 0.0
+            || scale_max < scale_min
             || s.center.iter().any(|v| !v.is_finite())
         {
             return Err(self.invalid(
@@ -312,7 +313,7 @@ impl Loader<'_> {
                     break v / l.sqrt();
                 }
             };
-            let r = s.radius.0 + (s.radius.1 - s.radius.0) * rng.unit().sqrt();
+            let r = radius_min + (radius_max - radius_min) * rng.unit().sqrt();
             let mut offset = dir * r;
             offset.y *= s.flatten_y;
             let rotation = Quat::from_euler(
@@ -321,7 +322,7 @@ impl Loader<'_> {
                 rng.unit() * std::f32::consts::TAU,
                 rng.unit() * std::f32::consts::TAU,
             );
-            let scale = s.scale.0 + (s.scale.1 - s.scale.0) * rng.unit();
+            let scale = scale_min + (scale_max - scale_min) * rng.unit();
             plans.push(Plan {
                 name: s.name.clone(),
                 transform: Transform::from_translation(center + offset)
@@ -374,15 +375,14 @@ impl Loader<'_> {
             ));
         }
         let path = self.dir.join(mesh);
-        let (handle, mtl) =
-            load_model(self.world, &path, &mut self.warnings).map_err(|source| {
-                SceneError::Mesh {
-                    path: self.scene_path.to_path_buf(),
-                    line: self.line_of(name),
-                    entity: name.to_owned(),
-                    source: Box::new(source),
-                }
-            })?;
+        let model = load_model(self.world, &path, &mut self.warnings).map_err(|source| {
+            SceneError::Mesh {
+                path: self.scene_path.to_path_buf(),
+                line: self.line_of(name),
+                entity: name.to_owned(),
+                source: Box::new(source),
+            }
+        })?;
         let texture = |this: &mut Self, given: &Option<String>, role| {
             given.as_ref().map(|p| {
                 let path = this.dir.join(p);
@@ -405,8 +405,8 @@ impl Loader<'_> {
         };
         Ok(model_parts(
             self.world,
-            handle,
-            &mtl,
+            model.mesh,
+            &model.materials,
             &overrides,
             &mut self.warnings,
         ))
