@@ -8,6 +8,7 @@ pub mod hud;
 pub mod input;
 pub mod particles;
 pub mod render;
+pub mod rng;
 pub mod scene;
 pub mod sprite;
 pub mod terrain;

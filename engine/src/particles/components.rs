@@ -1,7 +1,7 @@
 //! Particle emitter settings ([`ParticleEmitter`]) and their simulated particles
 //! ([`ParticleState`]).
-use super::rng::ParticleRng;
 use crate::assets::{Handle, TextureData};
+use crate::rng::Rng;
 use crate::sprite::{SpriteBlend, SpriteInstance, UvRect};
 use crate::transform::Transform;
 use bevy_ecs::prelude::*;
@@ -151,7 +151,7 @@ pub struct ParticleState {
     age_secs: f32,
     /// Fractional particles owed by the rate.
     owed: f32,
-    rng: Option<ParticleRng>,
+    rng: Option<Rng>,
     steps: u64,
 }
 
@@ -214,7 +214,7 @@ impl ParticleState {
             0.0
         };
         if self.rng.is_none() {
-            self.rng = Some(ParticleRng::new(emitter.seed));
+            self.rng = Some(Rng::new(emitter.seed));
         }
         self.steps += 1;
         // 1. Emit what the rate and the bursts due in [age, age + dt) ask for: born at the

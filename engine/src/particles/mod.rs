@@ -8,12 +8,14 @@
 //! in [`SpriteSystems::Collect`](crate::sprite::SpriteSystems::Collect) →
 //! [`extract_particles`]. Everything here builds without the `render` feature.
 mod components;
-mod rng;
 mod systems;
 
 pub use components::{ParticleBurst, ParticleEmitter, ParticleState, SheetFrames};
-pub use rng::ParticleRng;
 pub use systems::{extract_particles, simulate_particles};
+
+/// The engine's seeded generator, [`Rng`](crate::rng::Rng) (xorshift64* seeded through
+/// SplitMix64 by [`new`](crate::rng::Rng::new)), under the name particle code knows it by.
+pub type ParticleRng = crate::rng::Rng;
 
 use crate::app::{App, Plugin, PostUpdate, Render};
 use crate::sprite::SpriteSystems;
