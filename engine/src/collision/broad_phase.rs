@@ -349,17 +349,14 @@ fn sort_contacts(bodies: &[Body], contacts: &mut [Contact]) {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::rng::SplitMix64;
 
-    /// SplitMix64: a fixed-seed generator, so every run tests the same sets.
-    struct Rng(u64);
+    /// SplitMix64 drawn directly: a fixed-seed generator, so every run tests the same sets.
+    struct Rng(SplitMix64);
 
     impl Rng {
         fn next_u64(&mut self) -> u64 {
-            self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-            let mut z = self.0;
-            z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-            z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-            z ^ (z >> 31)
+            self.0.next_u64()
         }
 
         /// Uniform in `0..1`.
@@ -418,7 +415,7 @@ mod tests {
 
     #[test]
     fn broad_phase_finds_exactly_the_all_pairs_contacts() {
-        let mut rng = Rng(0x5EED_0001);
+        let mut rng = Rng(SplitMix64::new(0x5EED_0001));
         let mut finder = PairFinder::new();
         let mut contacts = Vec::new();
         let mut total = 0;
@@ -473,7 +470,7 @@ mod tests {
 
     #[test]
     fn same_input_gives_identical_output_in_id_order() {
-        let mut rng = Rng(0xD1CE);
+        let mut rng = Rng(SplitMix64::new(0xD1CE));
         let bodies = random_bodies(&mut rng, 600, 25.0, 8.0, 3);
         let first = find_pairs(&bodies);
         let second = find_pairs(&bodies);

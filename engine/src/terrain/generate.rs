@@ -16,7 +16,7 @@
 //! # Ok::<(), engine::terrain::generate::GenerateError>(())
 //! ```
 
-use crate::particles::ParticleRng;
+use crate::rng::{Rng, lattice};
 
 /// The largest exponent `n` [`diamond_square`] accepts: 8193² samples (256 MiB of `f32`).
 pub const MAX_EXPONENT: u32 = 13;
@@ -145,7 +145,7 @@ fn checked_side(settings: &HeightfieldSettings) -> Result<usize, GenerateError> 
 /// 1 and is multiplied by `roughness` after each level.
 pub fn diamond_square(settings: &HeightfieldSettings) -> Result<Heightfield, GenerateError> {
     let side = checked_side(settings)?;
-    let mut rng = ParticleRng::new(settings.seed);
+    let mut rng = Rng::new(settings.seed);
     let mut h = vec![0.0f32; side * side];
     let last = side - 1;
     for (i, j) in [(0, 0), (last, 0), (0, last), (last, last)] {
@@ -344,19 +344,6 @@ fn mix(a: [f32; 3], b: [f32; 3], t: f32) -> [f32; 3] {
 fn smoothstep(lo: f32, hi: f32, x: f32) -> f32 {
     let t = ((x - lo) / (hi - lo)).clamp(0.0, 1.0);
     t * t * (3.0 - 2.0 * t)
-}
-
-/// A hash of a lattice point to `[0, 1)`.
-fn lattice(ix: i32, iz: i32, seed: u32) -> f32 {
-    let mut h = (ix as u32).wrapping_mul(0x8DA6_B343)
-        ^ (iz as u32).wrapping_mul(0xD816_3841)
-        ^ seed.wrapping_mul(0x1656_67B1);
-    h ^= h >> 15;
-    h = h.wrapping_mul(0x2C1B_3C6D);
-    h ^= h >> 12;
-    h = h.wrapping_mul(0x297A_2D39);
-    h ^= h >> 15;
-    (h >> 8) as f32 / (1u32 << 24) as f32
 }
 
 /// 2D value noise in `[-1, 1]` with a lattice spacing of 1.

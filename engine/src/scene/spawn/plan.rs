@@ -12,6 +12,7 @@ use crate::scene::{effects, skybox, terrain as scene_terrain};
 use crate::{
     assets::{CubemapData, Handle, MeshData, TextureRole},
     render::MeshLods,
+    rng::Rng,
     transform::Transform,
 };
 use bevy_ecs::prelude::*;
@@ -303,7 +304,7 @@ impl Loader<'_> {
         for mesh in &s.meshes {
             kinds.push(self.parts(&s.name, mesh, &s.material)?);
         }
-        let mut rng = XorShift::new(s.seed);
+        let mut rng = scatter_rng(s.seed);
         let center = Vec3::from(s.center);
         for i in 0..s.count as usize {
             let dir = loop {
@@ -413,30 +414,10 @@ impl Loader<'_> {
     }
 }
 
-/// xorshift64*: a small deterministic generator, so a seed always gives the same scatter.
-struct XorShift(u64);
-
-impl XorShift {
-    fn new(seed: u64) -> Self {
-        Self(seed ^ 0x9E37_79B9_7F4A_7C15 | 1)
-    }
-
-    fn next(&mut self) -> u64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        self.0.wrapping_mul(0x2545_F491_4F6C_DD1D)
-    }
-
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f32 {
-        (self.next() >> 40) as f32 / (1u64 << 24) as f32
-    }
-
-    /// Uniform in [-1, 1).
-    fn signed(&mut self) -> f32 {
-        self.unit() * 2.0 - 1.0
-    }
+/// The generator of the scatter with `seed`: xorshift64* from the seed's own state (not mixed
+/// through SplitMix64), so a seed always gives the scatter it has always given.
+fn scatter_rng(seed: u64) -> Rng {
+    Rng::from_state((seed ^ 0x9E37_79B9_7F4A_7C15) | 1)
 }
 
 #[cfg(test)]

@@ -18,15 +18,8 @@ fn hills(side: u32, size: f32, height_scale: f32) -> TerrainData {
 
 /// White noise from a small xorshift generator: the worst case for the height bounds.
 fn noise(side: u32, size: f32, height_scale: f32, seed: u64) -> TerrainData {
-    let mut s = seed | 1;
-    let heights = (0..side * side)
-        .map(|_| {
-            s ^= s << 13;
-            s ^= s >> 7;
-            s ^= s << 17;
-            (s >> 40) as f32 / (1u64 << 24) as f32
-        })
-        .collect();
+    let mut rng = crate::rng::XorShift64::new(seed);
+    let heights = (0..side * side).map(|_| rng.unit()).collect();
     TerrainData::from_heights(side, heights, size, height_scale).expect("valid field")
 }
 
