@@ -9,6 +9,7 @@ pub mod hud;
 pub mod input;
 pub mod particles;
 pub mod render;
+pub mod rng;
 pub mod ron_file;
 pub mod scene;
 pub mod sprite;
