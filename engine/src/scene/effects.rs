@@ -7,6 +7,7 @@ use super::error::SceneError;
 use super::format::{TransformDesc, line_of};
 use crate::assets::{Handle, TextureData, TextureRole};
 use crate::particles::{ParticleBurst, ParticleEmitter, SheetFrames};
+use crate::ron_file::RonFileError;
 use crate::sprite::{Sprite, SpriteAnimation, SpriteBlend, UvRect};
 use crate::transform::Transform;
 use bevy_ecs::{hierarchy::ChildOf, prelude::*};
@@ -226,11 +227,12 @@ impl EffectContext<'_> {
         } else {
             name
         };
-        SceneError::Invalid {
+        RonFileError::Invalid {
             path: self.scene_path.to_path_buf(),
             line: line_of(self.text, needle),
             message,
         }
+        .into()
     }
 
     fn parent(&self, name: &str, parent: Option<&str>) -> Result<EffectParent, SceneError> {

@@ -1,6 +1,7 @@
 //! Typed errors of the scene layer. Every variant names the file it is about and keeps the
 //! error that caused it, so a scene error still says which OBJ line broke.
 use crate::assets::{CubemapError, FileReadError, ObjError, T3dError, TextureError};
+use crate::ron_file::RonFileError;
 use std::path::{Path, PathBuf};
 
 /// Why a model file (`.obj` with its MTL files, or `.t3d`) could not be loaded.
@@ -42,29 +43,10 @@ pub enum SceneError {
         #[source]
         source: FileReadError,
     },
-    /// RON syntax or a field of the wrong type.
-    #[error("{}:{line}:{column}: {source}", path.display())]
-    Parse {
-        /// The scene file.
-        path: PathBuf,
-        /// 1-based line.
-        line: usize,
-        /// 1-based column.
-        column: usize,
-        /// What ron said.
-        #[source]
-        source: ron::Error,
-    },
-    /// Parsed, but wrong: an unknown parent, a bad number, a name used twice.
-    #[error("{}:{line}: {message}", path.display())]
-    Invalid {
-        /// The scene file.
-        path: PathBuf,
-        /// 1-based line of the entity concerned (best effort: where its name first appears).
-        line: usize,
-        /// What is wrong.
-        message: String,
-    },
+    /// RON syntax or a field of the wrong type, or a value that parses but is wrong (an
+    /// unknown parent, a bad number, a name used twice); names the scene file and line.
+    #[error(transparent)]
+    File(#[from] RonFileError),
     /// An entity's mesh could not be loaded.
     #[error("{}:{line}: entity `{entity}`: cannot load its mesh: {source}", path.display())]
     Mesh {
@@ -116,9 +98,8 @@ impl SceneError {
     pub fn path(&self) -> &Path {
         match self {
             SceneError::Read { source } => source.path(),
-            SceneError::Parse { path, .. }
-            | SceneError::Invalid { path, .. }
-            | SceneError::Mesh { path, .. }
+            SceneError::File(e) => e.path(),
+            SceneError::Mesh { path, .. }
             | SceneError::Skybox { path, .. }
             | SceneError::Terrain { path, .. } => path,
             SceneError::Model(m) => m.path(),

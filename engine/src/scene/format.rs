@@ -4,6 +4,7 @@ use crate::assets::io::{MAX_TEXT_FILE_BYTES, read_regular_text_file};
 use serde::Deserialize;
 use std::path::Path;
 
+use crate::ron_file::RonText;
 pub use crate::ron_file::line_of;
 
 /// A whole scene file.
@@ -306,15 +307,7 @@ fn one() -> f32 {
 impl SceneFile {
     /// Parses scene text; `path` names the file in errors.
     pub fn parse(path: &Path, text: &str) -> Result<Self, SceneError> {
-        ron::Options::default()
-            .with_default_extension(ron::extensions::Extensions::IMPLICIT_SOME)
-            .from_str::<SceneFile>(text)
-            .map_err(|e| SceneError::Parse {
-                path: path.to_path_buf(),
-                line: e.span.start.line.max(1),
-                column: e.span.start.col.max(1),
-                source: e.code,
-            })
+        Ok(RonText::new(path, text).parse()?)
     }
 
     /// Reads and parses the scene at `path` (a regular file of at most

@@ -7,6 +7,7 @@
 use super::error::SceneError;
 use super::format::line_of;
 use crate::assets::{Assets, Handle};
+use crate::ron_file::RonFileError;
 use crate::terrain::{LodSettings, Terrain, TerrainData, TerrainError, TerrainMaterial};
 use crate::transform::Transform;
 use bevy_ecs::prelude::*;
@@ -109,11 +110,12 @@ pub(crate) fn load(
     let data = TerrainData::load(&dir.join(&desc.file)).map_err(error)?;
     // Settings are checked now, so a bad one fails the load instead of the first frame.
     if let Err(e) = crate::terrain::LodTree::new(&data, desc.lod()) {
-        return Err(SceneError::Invalid {
+        return Err(RonFileError::Invalid {
             path: scene.to_path_buf(),
             line: line_of(text, "lod_"),
             message: e.to_string(),
-        });
+        }
+        .into());
     }
     Ok(LoadedTerrain {
         data,

@@ -2,6 +2,7 @@
 //! is planned, then given (as [`MeshLods`]) to every entity that draws the mesh.
 use super::import::load_model;
 use super::plan::Loader;
+use crate::ron_file::RonFileError;
 use crate::scene::error::SceneError;
 use crate::scene::format::{MeshLodsDesc, line_of};
 use crate::{
@@ -23,10 +24,13 @@ impl Loader<'_> {
         for desc in descs {
             let entry = self.line_from(cursor, &desc.mesh);
             cursor = entry + 1;
-            let invalid = |this: &Self, file: &str, message: String| SceneError::Invalid {
-                path: this.scene_path.to_path_buf(),
-                line: this.line_from(entry, file),
-                message: format!("mesh_lods of `{}`: {message}", desc.mesh),
+            let invalid = |this: &Self, file: &str, message: String| -> SceneError {
+                RonFileError::Invalid {
+                    path: this.scene_path.to_path_buf(),
+                    line: this.line_from(entry, file),
+                    message: format!("mesh_lods of `{}`: {message}", desc.mesh),
+                }
+                .into()
             };
             let load = |this: &mut Self, file: &str| {
                 let path = this.dir.join(file);

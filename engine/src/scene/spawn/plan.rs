@@ -3,6 +3,7 @@
 //! layer and the parts it draws, loaded into the asset stores), without touching any entity.
 //! The [`PreparedScene`] it returns is what `apply.rs` spawns.
 use super::import::{Part, load_model, load_texture, model_parts};
+use crate::ron_file::{RonFileError, line_of_from};
 use crate::scene::components::MaterialOverrides;
 use crate::scene::error::SceneError;
 use crate::scene::format::{
@@ -209,11 +210,12 @@ pub(super) struct Loader<'a> {
 impl Loader<'_> {
     /// An error about the entity or field called `name`, on the line where it first appears.
     fn invalid(&self, name: &str, message: String) -> SceneError {
-        SceneError::Invalid {
+        RonFileError::Invalid {
             path: self.scene_path.to_path_buf(),
             line: self.line_of(name),
             message,
         }
+        .into()
     }
 
     /// The line where the entity or field called `name` first appears (quoted if it is).
@@ -229,16 +231,7 @@ impl Loader<'_> {
 
     /// The line of `file`, quoted, at or after line `from` (1-based), or `from`.
     pub(super) fn line_from(&self, from: usize, file: &str) -> usize {
-        let quoted = format!("\"{file}\"");
-        self.text
-            .lines()
-            .enumerate()
-            .skip(from.saturating_sub(1))
-            .find(|(_, line)| {
-                let code = line.find("//").map_or(*line, |at| &line[..at]);
-                code.contains(&quoted)
-            })
-            .map_or(from, |(i, _)| i + 1)
+        line_of_from(self.text, from, &format!("\"{file}\""))
     }
 
     fn plan_entity(
