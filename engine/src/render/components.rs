@@ -12,7 +12,7 @@ use glam::Vec3;
     Material,
     Visibility,
     crate::transform::Transform,
-    super::batch::DrawGroupCache
+    super::extract::DrawGroupCache
 )]
 pub struct Mesh {
     /// The mesh data.

@@ -110,7 +110,7 @@ fn write_bytes(queue: &wgpu::Queue, buffer: &wgpu::Buffer, bytes: &[u8]) {
     let sources = bytes.chunks_exact(PARALLEL_COPY_PIECE_BYTES);
     let tail = sources.remainder();
     let pieces: Vec<_> = whole.into_iter().zip(sources).collect();
-    super::batch::share_out(
+    super::extract::share_out(
         pool,
         pieces,
         |(dst, src): (wgpu::WriteOnly<'_, [u8; PARALLEL_COPY_PIECE_BYTES]>, &[u8])| {

@@ -6,7 +6,7 @@
 //! staging memory and no copy at the submit.
 //!
 //! [`GpuContext::shares_host_memory`]: super::GpuContext::shares_host_memory
-use super::batch::{INSTANCE_BYTES, InstanceData, InstanceSink, InstanceStaging};
+use super::extract::{INSTANCE_BYTES, InstanceData, InstanceSink, InstanceStaging};
 use super::grow_buffer::GrowBuffer;
 use std::sync::atomic::{AtomicU8, AtomicU64, Ordering};
 use std::sync::{Arc, Mutex, MutexGuard, PoisonError, Weak};

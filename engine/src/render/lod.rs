@@ -214,7 +214,7 @@ mod tests {
     use crate::transform::Transform;
     use glam::Vec3;
 
-    use super::super::batch::tests::mesh_handles as handles;
+    use super::super::extract::testing::mesh_handles as handles;
 
     fn lods(h: &[Handle<MeshData>]) -> MeshLods {
         MeshLods::new(

@@ -8,8 +8,8 @@
 //! command encoder — [`Renderer::prepare`] (uploads, grow-only instance buffer) and encode
 //! (world pass, cockpit pass) — and submits. Components, resources and batching build without the `render`
 //! feature; everything that touches wgpu needs it.
-mod batch;
 mod components;
+mod extract;
 mod lod;
 mod resources;
 mod skybox;
@@ -39,11 +39,11 @@ mod surface;
 #[cfg(feature = "render")]
 mod texture;
 
-pub use batch::{
+pub use components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
+pub use extract::{
     Batch, BatchKey, DrawGroupCache, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
     extract_render_batches,
 };
-pub use components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
 pub use lod::{LOD_HYSTERESIS, MeshLod, MeshLodError, MeshLods, select_mesh_lods};
 pub use resources::{
     AmbientLight, ClearColor, DebugView, DirectionalLight, FrameStats, GpuAssetStats,

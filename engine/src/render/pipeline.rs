@@ -4,7 +4,7 @@
 //! Everything a pipeline is built from lives here: the depth format, the bind group layouts and
 //! the uniform structs they describe. The render module is layered one way: `context` (device)
 //! ← `pipeline` (this file) ← `renderer` (uploads, caches, passes) ← `capture` / `surface`.
-use super::batch::InstanceData;
+use super::extract::InstanceData;
 use super::gpu_mesh::vertex_layout;
 use super::resources::ShaderError;
 use std::collections::HashMap;

@@ -9,11 +9,11 @@
 //! constants of every batch are rewritten each frame into one buffer read at dynamic offsets.
 //! What no entity uses any more, or what was removed from its [`Assets`], is freed by a sweep
 //! that runs at most every [`SWEEP_INTERVAL`] frames (or on [`Renderer::free_unused`]).
-use super::batch::InstanceData;
-use super::batch::{RenderBatches, RenderLayer};
 use super::components::{Material, Mesh};
 use super::context::GpuContext;
 use super::error::RenderError;
+use super::extract::InstanceData;
+use super::extract::{RenderBatches, RenderLayer};
 use super::gpu_mesh::GpuMesh;
 use super::grow_buffer::GrowBuffer;
 use super::instance_upload::{
@@ -524,7 +524,7 @@ impl Renderer {
         let sink = world
             .get_resource_mut::<RenderBatches>()
             .and_then(|mut batches| batches.sink.take());
-        if let Err(e) = world.run_system_cached(super::batch::extract_render_batches) {
+        if let Err(e) = world.run_system_cached(super::extract::extract_render_batches) {
             log::error!("extracting the frame again for a second renderer: {e}");
         }
         if let Some(mut batches) = world.get_resource_mut::<RenderBatches>() {
