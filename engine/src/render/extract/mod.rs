@@ -15,9 +15,9 @@
 //! - `groups.rs`: the groups a frame counts into (`Groups`), each chunk's own (`ChunkGroups`),
 //!   what a chunk reads of the frame's (`FrameGroups`, `GroupInfo`), the [`DrawGroupCache`]
 //!   epochs and the small hash they use;
-//! - `parallel.rs`: extraction table by table: the row ranges (`Rows`), cut into chunks and
-//!   shared out over the [`ComputeTaskPool`](bevy_tasks::ComputeTaskPool) (`extract_tables`,
-//!   `share_out`), and the write pass (`write_instances`);
+//! - `parallel.rs`: extraction table by table: the row ranges (`TableRows`), cut into chunks
+//!   and shared out over the [`ComputeTaskPool`](bevy_tasks::ComputeTaskPool)
+//!   (`extract_tables`, `share_out`), and the write pass (`write_instances`);
 //! - `staging.rs`: where the write pass puts each instance (`Places`, `Put`): sub-slices of
 //!   [`RenderBatches::instances`] (`slice_places`), or, with the `render` feature, the staging
 //!   memory of a renderer's instance buffer (`InstanceSink`, `InstanceStaging`,
@@ -47,7 +47,7 @@ use bevy_ecs::change_detection::{ContiguousMut, ContiguousRef};
 use bevy_ecs::prelude::*;
 use cull::{BoundingSphere, Frustum, is_drawn};
 use groups::next_epoch;
-use parallel::{Rows, extract_tables};
+use parallel::{TableRows, extract_tables};
 use std::time::Instant;
 
 /// The drawable entities extraction reads (and the group cache it keeps on each).
@@ -128,14 +128,14 @@ fn extract(
     let meshes = meshes.as_deref();
     match drawables.contiguous_iter_mut() {
         Ok(tables) => {
-            let tables: Vec<Rows<'_>> = tables
+            let tables: Vec<TableRows<'_>> = tables
                 .map(
                     |(meshes, materials, globals, visibility, cockpit, caches)| {
                         let (mesh_changed, material_changed) = (
                             meshes.changed_ticks_slice(),
                             materials.changed_ticks_slice(),
                         );
-                        Rows {
+                        TableRows {
                             last_run: meshes.last_run_tick(),
                             this_run: meshes.this_run_tick(),
                             mesh_changed,
@@ -150,7 +150,7 @@ fn extract(
                     },
                 )
                 .collect();
-            let parallel = tables.iter().map(Rows::len).sum::<usize>() >= parallel_min;
+            let parallel = tables.iter().map(TableRows::len).sum::<usize>() >= parallel_min;
             extract_tables(&mut batches, frustum.as_ref(), meshes, tables, parallel);
         }
         // Not reached while every component read is table-stored: grouping by key from scratch.

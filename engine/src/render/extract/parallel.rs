@@ -1,7 +1,7 @@
-//! Extraction table by table: each table's rows ([`Rows`]) cut into chunks of at least
-//! `CHUNK_MIN_ROWS`, both passes shared out over the [`ComputeTaskPool`] ([`share_out`]), each
-//! chunk counting into its own groups and then writing its instances into its own places
-//! (`write_instances`).
+//! Extraction table by table: each table's rows ([`TableRows`]) cut into chunks of at least
+//! `CHUNK_MIN_ROWS`, both passes shared out over the [`ComputeTaskPool`] ([`share_out`]),
+//! each chunk counting into its own groups and then writing its instances into its own
+//! places (`write_instances`).
 use super::batches::{BatchKey, InstanceData, RenderBatches, layer_of};
 use super::cull::{BoundingSphere, Frustum, in_view};
 use super::groups::{ChunkGroups, DrawGroupCache, FrameGroups, GroupInfo, HIDDEN, MISSED};
@@ -25,7 +25,7 @@ const CHUNKS_PER_THREAD: usize = 8;
 
 /// Consecutive rows of one table of drawables, with their change ticks and group caches.
 #[derive(Debug)]
-pub(super) struct Rows<'a> {
+pub(super) struct TableRows<'a> {
     pub(super) meshes: &'a [Mesh],
     pub(super) materials: &'a [Material],
     pub(super) globals: &'a [GlobalTransform],
@@ -38,7 +38,7 @@ pub(super) struct Rows<'a> {
     pub(super) caches: &'a mut [DrawGroupCache],
 }
 
-impl<'a> Rows<'a> {
+impl<'a> TableRows<'a> {
     pub(super) fn len(&self) -> usize {
         self.meshes
             .len()
@@ -50,7 +50,7 @@ impl<'a> Rows<'a> {
     }
 
     /// These rows cut into pieces of at most `rows` (at least one row each), pushed in order.
-    fn cut(self, rows: usize, into: &mut Vec<Rows<'a>>) {
+    fn cut(self, rows: usize, into: &mut Vec<TableRows<'a>>) {
         let rows = rows.max(1);
         let mut rest = self;
         loop {
@@ -68,10 +68,10 @@ impl<'a> Rows<'a> {
     }
 
     /// The first `at` rows and the rest (`at < self.len()`).
-    fn split_at(self, at: usize) -> (Rows<'a>, Rows<'a>) {
+    fn split_at(self, at: usize) -> (TableRows<'a>, TableRows<'a>) {
         let (caches, caches_tail) = self.caches.split_at_mut(at);
         let visibility = self.visibility.map(|v| v.split_at(at.min(v.len())));
-        let head = Rows {
+        let head = TableRows {
             meshes: &self.meshes[..at],
             materials: &self.materials[..at],
             globals: &self.globals[..at],
@@ -83,7 +83,7 @@ impl<'a> Rows<'a> {
             this_run: self.this_run,
             caches,
         };
-        let tail = Rows {
+        let tail = TableRows {
             meshes: &self.meshes[at..],
             materials: &self.materials[at..],
             globals: &self.globals[at..],
@@ -167,7 +167,7 @@ impl<'a> Rows<'a> {
 
 /// One chunk of an extraction: consecutive pieces of rows (whole small tables, or part of a
 /// large one), in query order.
-type Chunk<'a, 'r> = &'r mut [Rows<'a>];
+type Chunk<'a, 'r> = &'r mut [TableRows<'a>];
 
 /// Both passes over table rows, shared out over the [`ComputeTaskPool`] in chunks when
 /// `parallel` (else one chunk on this thread), in two steps each:
@@ -183,12 +183,12 @@ pub(super) fn extract_tables(
     batches: &mut RenderBatches,
     frustum: Option<&Frustum>,
     meshes: Option<&Assets<MeshData>>,
-    tables: Vec<Rows<'_>>,
+    tables: Vec<TableRows<'_>>,
     parallel: bool,
 ) {
     let pool = ComputeTaskPool::get_or_init(TaskPool::default);
     let threads = pool.thread_num().max(1);
-    let total: usize = tables.iter().map(Rows::len).sum();
+    let total: usize = tables.iter().map(TableRows::len).sum();
     let chunk_rows = if parallel {
         total
             .div_ceil(threads * CHUNKS_PER_THREAD)
@@ -222,7 +222,7 @@ pub(super) fn extract_tables(
     }));
 
     // Pieces of at most `chunk_rows`, gathered into chunks of at least `chunk_rows`.
-    let mut pieces: Vec<Rows<'_>> = Vec::new();
+    let mut pieces: Vec<TableRows<'_>> = Vec::new();
     for table in tables {
         table.cut(chunk_rows, &mut pieces);
     }
