@@ -137,17 +137,17 @@ impl RenderBatches {
             self.epoch = next_epoch();
         }
         let g = &mut self.groups;
-        let live = g.entries.iter().filter(|e| e.2 > 0).count();
+        let live = g.entries.iter().filter(|e| e.count > 0).count();
         if g.entries.len() > 64 && g.entries.len() > 2 * live {
             self.epoch = next_epoch();
-            g.entries.retain(|e| e.2 > 0);
+            g.entries.retain(|e| e.count > 0);
             g.index.clear();
             for (i, e) in g.entries.iter().enumerate() {
-                g.index.insert(e.0, i);
+                g.index.insert(e.key, i);
             }
         }
         for e in &mut g.entries {
-            e.2 = 0;
+            e.count = 0;
         }
         g.slots.clear();
         // Group indices may have moved (retain above): forget them.
@@ -181,16 +181,16 @@ impl RenderBatches {
         let mut next = 0u32;
         for layer in [RenderLayer::World, RenderLayer::Cockpit] {
             for e in &mut self.groups.entries {
-                if e.0.layer != layer || e.2 == 0 {
+                if e.key.layer != layer || e.count == 0 {
                     continue;
                 }
-                e.3 = next;
+                e.cursor = next;
                 self.batches.push(Batch {
-                    key: e.0,
-                    material: e.1,
-                    instances: next..next + e.2,
+                    key: e.key,
+                    material: e.material,
+                    instances: next..next + e.count,
                 });
-                next += e.2;
+                next += e.count;
             }
         }
         self.instance_count = next;
@@ -205,10 +205,10 @@ impl RenderBatches {
         } = self;
         for (global, &slot) in globals.zip(&groups.slots) {
             if let Some(e) = groups.entries.get_mut(slot as usize) {
-                if let Some(dst) = instances.get_mut(e.3 as usize) {
+                if let Some(dst) = instances.get_mut(e.cursor as usize) {
                     *dst = InstanceData::from_global(global);
                 }
-                e.3 += 1;
+                e.cursor += 1;
             }
         }
     }

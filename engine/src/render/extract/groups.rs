@@ -51,13 +51,26 @@ impl Hasher for FxHasher {
 pub(super) struct Groups {
     pub(super) index: HashMap<BatchKey, usize, BuildHasherDefault<FxHasher>>,
     /// Key, material, instance count this frame, write cursor.
-    pub(super) entries: Vec<(BatchKey, Material, u32, u32)>,
+    pub(super) entries: Vec<GroupEntry>,
     /// The group of each drawable in query order (`u32::MAX`: hidden).
     pub(super) slots: Vec<u32>,
     /// Recently looked-up keys and their groups, in sets of two picked by a hash of the
     /// whole key: neighbours in a table, and entities interleaved over a few groups, hit here
     /// instead of hashing the whole key for the map.
     pub(super) recent: [[Option<(BatchKey, u32)>; 2]; RECENT_SETS],
+}
+
+/// One of [`Groups::entries`].
+#[derive(Debug, Clone, Copy)]
+pub(super) struct GroupEntry {
+    /// The key.
+    pub(super) key: BatchKey,
+    /// The material.
+    pub(super) material: Material,
+    /// Instances this frame.
+    pub(super) count: u32,
+    /// Write cursor: where the group's next instance goes.
+    pub(super) cursor: u32,
 }
 
 /// Sets in [`Groups::recent`] (a power of two).
@@ -75,7 +88,12 @@ impl Groups {
                     Some(&i) => i as u32,
                     None => {
                         let i = self.entries.len();
-                        self.entries.push((key, *material, 0, 0));
+                        self.entries.push(GroupEntry {
+                            key,
+                            material: *material,
+                            count: 0,
+                            cursor: 0,
+                        });
                         self.index.insert(key, i);
                         i as u32
                     }
@@ -106,7 +124,7 @@ impl Groups {
         };
         let slot = self.group_of(key, material);
         if let Some(e) = self.entries.get_mut(slot as usize) {
-            e.2 += 1;
+            e.count += 1;
         }
         self.slots.push(slot);
     }
@@ -248,7 +266,7 @@ pub(super) struct ChunkGroups {
     /// Per row: the entry (`| MISSED` for a row grouped by key), or `HIDDEN`.
     pub(super) slots: Vec<u32>,
     /// Frame group → entry, direct-mapped by the group's low bits…
-    direct: Vec<(u32, u32)>,
+    direct: Vec<DirectEntry>,
     /// …and for the groups that collide there.
     by_group: HashMap<u32, u32, BuildHasherDefault<FxHasher>>,
     /// New keys → entry.
@@ -265,6 +283,13 @@ pub(super) struct ChunkEntry {
     pub(super) count: u32,
 }
 
+/// One of [`ChunkGroups::direct`]: a frame group and its entry in the chunk.
+#[derive(Debug, Clone, Copy)]
+struct DirectEntry {
+    group: u32,
+    entry: u32,
+}
+
 /// [`ChunkEntry::group`] of a key the frame's groups do not have yet.
 const NEW: u32 = u32::MAX;
 
@@ -275,7 +300,13 @@ impl ChunkGroups {
         self.new.clear();
         self.slots.clear();
         self.direct.clear();
-        self.direct.resize(DIRECT, (NEW, 0));
+        self.direct.resize(
+            DIRECT,
+            DirectEntry {
+                group: NEW,
+                entry: 0,
+            },
+        );
         self.by_group.clear();
         self.by_key.clear();
         self.recent = [[None; 2]; RECENT_SETS];
@@ -286,15 +317,15 @@ impl ChunkGroups {
     #[inline(always)]
     pub(super) fn of_frame_group(&mut self, group: u32) -> u32 {
         let direct = &mut self.direct[group as usize & (DIRECT - 1)];
-        if direct.0 == group {
-            return direct.1;
+        if direct.group == group {
+            return direct.entry;
         }
         let entries = &mut self.entries;
         let entry = *self.by_group.entry(group).or_insert_with(|| {
             entries.push(ChunkEntry { group, count: 0 });
             entries.len() as u32 - 1
         });
-        *direct = (group, entry);
+        *direct = DirectEntry { group, entry };
         entry
     }
 

@@ -7,7 +7,7 @@ use super::cull::{BoundingSphere, Frustum, in_view};
 use super::groups::{ChunkGroups, DrawGroupCache, FrameGroups, GroupInfo, HIDDEN, MISSED};
 #[cfg(feature = "render")]
 use super::staging::staging_places;
-use super::staging::{Places, Put, slice_places};
+use super::staging::{EntryRange, Places, Put, slice_places};
 use crate::assets::{Assets, MeshData};
 use crate::render::components::{Material, Mesh, Visibility};
 use crate::transform::GlobalTransform;
@@ -70,12 +70,13 @@ impl<'a> TableRows<'a> {
     /// The first `at` rows and the rest (`at < self.len()`).
     fn split_at(self, at: usize) -> (TableRows<'a>, TableRows<'a>) {
         let (caches, caches_tail) = self.caches.split_at_mut(at);
-        let visibility = self.visibility.map(|v| v.split_at(at.min(v.len())));
+        let (visibility, visibility_tail) =
+            self.visibility.map(|v| v.split_at(at.min(v.len()))).unzip();
         let head = TableRows {
             meshes: &self.meshes[..at],
             materials: &self.materials[..at],
             globals: &self.globals[..at],
-            visibility: visibility.map(|v| v.0),
+            visibility,
             cockpit: self.cockpit,
             mesh_changed: &self.mesh_changed[..at],
             material_changed: &self.material_changed[..at],
@@ -87,7 +88,7 @@ impl<'a> TableRows<'a> {
             meshes: &self.meshes[at..],
             materials: &self.materials[at..],
             globals: &self.globals[at..],
-            visibility: visibility.map(|v| v.1),
+            visibility: visibility_tail,
             mesh_changed: &self.mesh_changed[at..],
             material_changed: &self.material_changed[at..],
             caches: caches_tail,
@@ -211,10 +212,10 @@ pub(super) fn extract_tables(
     infos.clear();
     infos.extend(batches.groups.entries.iter().map(|e| {
         GroupInfo {
-            layer: e.0.layer,
-            mirrored: e.0.mirrored,
+            layer: e.key.layer,
+            mirrored: e.key.mirrored,
             sphere: spheres
-                .get(e.0.mesh.index() as usize)
+                .get(e.key.mesh.index() as usize)
                 .copied()
                 .flatten()
                 .flatten(),
@@ -276,21 +277,25 @@ pub(super) fn extract_tables(
         }
         for e in &local.entries {
             if let Some(g) = batches.groups.entries.get_mut(e.group as usize) {
-                g.2 += e.count;
+                g.count += e.count;
             }
         }
     }
     batches.layout_groups();
     // Each chunk entry's first instance: its frame group's cursor, in chunk order.
-    let mut ranges: Vec<(u32, usize, usize)> = Vec::new();
+    let mut ranges: Vec<EntryRange> = Vec::new();
     for (c, local) in locals_used.iter_mut().enumerate() {
         for (i, e) in local.entries.iter_mut().enumerate() {
             let Some(g) = batches.groups.entries.get_mut(e.group as usize) else {
                 e.count = 0;
                 continue;
             };
-            ranges.push((g.3, c, i));
-            g.3 += e.count;
+            ranges.push(EntryRange {
+                start: g.cursor,
+                chunk: c,
+                entry: i,
+            });
+            g.cursor += e.count;
         }
     }
     ranges.sort_unstable();

@@ -9,6 +9,18 @@
 use super::batches::InstanceData;
 use super::groups::ChunkGroups;
 
+/// Where one chunk entry's instances start: `chunk`'s entry `entry` gets the instances from
+/// `start` on (as many as it counted). Sorted, they tile the frame's instances in order.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
+pub(super) struct EntryRange {
+    /// The entry's first instance.
+    pub(super) start: u32,
+    /// The chunk.
+    pub(super) chunk: usize,
+    /// The entry in the chunk's [`ChunkGroups::entries`].
+    pub(super) entry: usize,
+}
+
 /// Bytes of one [`InstanceData`].
 #[cfg(feature = "render")]
 pub(crate) const INSTANCE_BYTES: usize = size_of::<InstanceData>();
@@ -73,7 +85,7 @@ impl Put for std::slice::IterMut<'_, InstanceData> {
 pub(super) fn slice_places<'a>(
     instances: &'a mut [InstanceData],
     locals: &[ChunkGroups],
-    ranges: &[(u32, usize, usize)],
+    ranges: &[EntryRange],
 ) -> Vec<Vec<std::slice::IterMut<'a, InstanceData>>> {
     let mut outs: Vec<Vec<std::slice::IterMut<'a, InstanceData>>> = locals
         .iter()
@@ -81,21 +93,24 @@ pub(super) fn slice_places<'a>(
         .collect();
     let mut rest = instances;
     let mut at = 0u32;
-    for &(start, c, i) in ranges {
-        let len = locals[c].entries[i].count;
-        // The ranges tile the instances from 0, in order: `start == at` always.
-        if start != at {
+    for &range in ranges {
+        let len = locals[range.chunk].entries[range.entry].count;
+        // The ranges tile the instances from 0, in order: `range.start == at` always.
+        if range.start != at {
             break;
         }
         let Some((head, tail)) = std::mem::take(&mut rest).split_at_mut_checked(len as usize)
         else {
             break;
         };
-        if let Some(out) = outs.get_mut(c).and_then(|outs| outs.get_mut(i)) {
+        if let Some(out) = outs
+            .get_mut(range.chunk)
+            .and_then(|outs| outs.get_mut(range.entry))
+        {
             *out = head.iter_mut();
         }
         rest = tail;
-        at = start + len;
+        at = range.start + len;
     }
     outs
 }
@@ -153,7 +168,7 @@ impl Put for StagingCursor<'_> {
 pub(super) fn staging_places<'a>(
     staging: InstanceStaging<'a>,
     locals: &[ChunkGroups],
-    ranges: &[(u32, usize, usize)],
+    ranges: &[EntryRange],
 ) -> Vec<Vec<Vec<StagingPlace<'a>>>> {
     let mut outs: Vec<Vec<Vec<StagingPlace<'a>>>> = locals
         .iter()
@@ -163,9 +178,12 @@ pub(super) fn staging_places<'a>(
     let (mut blocks, mut tail) = (blocks.into_iter(), tail.into_iter());
     // The rest of a block shared by two entries.
     let mut split: Option<wgpu::WriteOnlyIter<'a, [u8; INSTANCE_BYTES]>> = None;
-    for &(_, c, i) in ranges {
-        let mut need = locals[c].entries[i].count as usize;
-        let Some(places) = outs.get_mut(c).and_then(|outs| outs.get_mut(i)) else {
+    for &range in ranges {
+        let mut need = locals[range.chunk].entries[range.entry].count as usize;
+        let Some(places) = outs
+            .get_mut(range.chunk)
+            .and_then(|outs| outs.get_mut(range.entry))
+        else {
             continue;
         };
         while need > 0 {
