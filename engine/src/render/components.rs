@@ -1,4 +1,5 @@
-//! Components the game puts on drawable entities.
+//! Components the game puts on drawable entities, and the one extraction keeps on them
+//! ([`DrawGroupCache`]).
 use crate::assets::{Handle, MeshData, TextureData};
 use bevy_ecs::component::Component;
 use glam::Vec3;
@@ -8,12 +9,7 @@ use glam::Vec3;
 ///
 /// Written by game code; read by [`extract_render_batches`](super::extract_render_batches).
 #[derive(Component, Debug, Clone, Copy, PartialEq, Eq, Hash)]
-#[require(
-    Material,
-    Visibility,
-    crate::transform::Transform,
-    super::extract::DrawGroupCache
-)]
+#[require(Material, Visibility, crate::transform::Transform, DrawGroupCache)]
 pub struct Mesh {
     /// The mesh data.
     pub mesh: Handle<MeshData>,
@@ -37,6 +33,24 @@ impl Mesh {
             submesh: Some(submesh),
         }
     }
+}
+
+/// The batch group an entity's drawable fell into at its last extraction, kept on the entity
+/// (a component every [`Mesh`] requires) so that while its `Mesh` and `Material` stay
+/// unchanged a frame finds its group without reading its material or building its key.
+/// Written by [`extract_render_batches`] alone, without change detection; there is nothing to
+/// set. It names a group only of the [`RenderBatches`] whose epoch it carries, and only while
+/// the group's layer and winding are still the entity's; a default one names none.
+///
+/// [`extract_render_batches`]: super::extract_render_batches
+/// [`RenderBatches`]: super::RenderBatches
+#[derive(Component, Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct DrawGroupCache {
+    /// The [`RenderBatches::epoch`](super::RenderBatches::epoch) the group index belongs to;
+    /// 0: none.
+    pub(super) epoch: u32,
+    /// The index of the group in the frame's groups.
+    pub(super) group: u32,
 }
 
 /// The seed's Phong material: three textures, three colours and the weights of the four terms,

@@ -39,9 +39,10 @@ mod surface;
 #[cfg(feature = "render")]
 mod texture;
 
+pub use components::DrawGroupCache;
 pub use components::{CockpitLayer, Material, MaterialKey, Mesh, Visibility};
 pub use extract::{
-    Batch, BatchKey, DrawGroupCache, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
+    Batch, BatchKey, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
     extract_render_batches,
 };
 pub use lod::{LOD_HYSTERESIS, MeshLod, MeshLodError, MeshLods, select_mesh_lods};

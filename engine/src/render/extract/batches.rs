@@ -111,8 +111,8 @@ pub struct RenderBatches {
     pub(super) infos: Vec<GroupInfo>,
     /// The groups of each chunk of a frame, local to the chunk (kept for their allocations).
     pub(super) chunks: Vec<ChunkGroups>,
-    /// What the entities' [`DrawGroupCache`](super::DrawGroupCache)s name groups of; 0 before
-    /// the first frame.
+    /// What the entities' [`DrawGroupCache`](crate::render::DrawGroupCache)s name groups of;
+    /// 0 before the first frame.
     pub(super) epoch: u32,
     /// Rows of the last frame that took their group from their cache.
     pub(crate) reused: u32,

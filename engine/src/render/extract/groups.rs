@@ -1,13 +1,14 @@
 //! The groups instances are counted into: the frame's ([`Groups`], one per batch key, kept
 //! from frame to frame), each chunk's own while a parallel extraction counts
 //! ([`ChunkGroups`], [`ChunkEntry`]), what the chunks read of the frame's ([`FrameGroups`],
-//! [`GroupInfo`]), the group an entity's drawable fell into last ([`DrawGroupCache`]) and the
-//! epochs that say whose groups it names.
+//! [`GroupInfo`]), and the epochs that say whose groups an entity's [`DrawGroupCache`] (the
+//! group its drawable fell into last) names.
+//!
+//! [`DrawGroupCache`]: crate::render::DrawGroupCache
 use super::batches::{BatchKey, RenderLayer};
 use super::cull::{BoundingSphere, Frustum};
 use crate::render::components::{Material, Mesh};
 use crate::transform::GlobalTransform;
-use bevy_ecs::prelude::*;
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
 use std::sync::atomic::{AtomicU32, Ordering};
@@ -191,29 +192,12 @@ impl BatchKey {
     }
 }
 
-/// The batch group an entity's drawable fell into at its last extraction, kept on the entity
-/// (a component every [`Mesh`] requires) so that while its `Mesh` and `Material` stay
-/// unchanged a frame finds its group without reading its material or building its key.
-/// Written by [`extract_render_batches`] alone, without change detection; there is nothing to
-/// set. It names a group only of the [`RenderBatches`] whose epoch it carries, and only while
-/// the group's layer and winding are still the entity's; a default one names none.
-///
-/// [`extract_render_batches`]: super::extract_render_batches
-/// [`RenderBatches`]: super::RenderBatches
-#[derive(Component, Debug, Clone, Copy, Default, PartialEq, Eq)]
-pub struct DrawGroupCache {
-    /// The [`RenderBatches::epoch`](super::RenderBatches::epoch) the group index belongs to;
-    /// 0: none.
-    pub(super) epoch: u32,
-    /// The index of the group in the frame's groups.
-    pub(super) group: u32,
-}
-
 /// A fresh epoch, never 0, never handed out twice (in practice): every [`RenderBatches`]
 /// gets its own, and a new one whenever its groups' indices move, so no entity's
 /// [`DrawGroupCache`] can name a group of another set or a moved one.
 ///
 /// [`RenderBatches`]: super::RenderBatches
+/// [`DrawGroupCache`]: crate::render::DrawGroupCache
 pub(super) fn next_epoch() -> u32 {
     static NEXT: AtomicU32 = AtomicU32::new(1);
     loop {
@@ -380,6 +364,7 @@ mod tests {
         extract_reference, extract_sequential, mesh_handles, run_with, spawn_camera_at_origin,
     };
     use crate::render::extract::{PARALLEL_MIN_DRAWABLES, RenderBatches, extract_render_batches};
+    use bevy_ecs::prelude::*;
     use glam::{Mat4, Vec3};
 
     /// A frame's changes for [`cached_groups_match_grouping_from_scratch`]: every way an

@@ -31,12 +31,12 @@ mod staging;
 pub(in crate::render) mod testing;
 
 pub use batches::{Batch, BatchKey, InstanceData, RenderBatches, RenderLayer};
-pub use groups::DrawGroupCache;
 #[cfg(feature = "render")]
 pub(crate) use parallel::share_out;
 #[cfg(feature = "render")]
 pub(crate) use staging::{INSTANCE_BYTES, InstanceSink, InstanceStaging};
 
+use super::components::DrawGroupCache;
 use super::components::{CockpitLayer, Material, Mesh, Visibility};
 use super::resources::FrameStats;
 use crate::assets::{Assets, MeshData};

@@ -4,11 +4,12 @@
 //! places (`write_instances`).
 use super::batches::{BatchKey, InstanceData, RenderBatches, layer_of};
 use super::cull::{BoundingSphere, Frustum, in_view};
-use super::groups::{ChunkGroups, DrawGroupCache, FrameGroups, GroupInfo, HIDDEN, MISSED};
+use super::groups::{ChunkGroups, FrameGroups, GroupInfo, HIDDEN, MISSED};
 #[cfg(feature = "render")]
 use super::staging::staging_places;
 use super::staging::{EntryRange, Places, Put, slice_places};
 use crate::assets::{Assets, MeshData};
+use crate::render::components::DrawGroupCache;
 use crate::render::components::{Material, Mesh, Visibility};
 use crate::transform::GlobalTransform;
 use bevy_ecs::change_detection::Tick;
