@@ -6,8 +6,14 @@
 //! its distance, [`extract_render_batches`] fills [`RenderBatches`]; then the
 //! caller (window layer, capture, tests) calls [`Renderer::render`] with a target view and a
 //! command encoder — [`Renderer::prepare`] (uploads, grow-only instance buffer) and encode
-//! (world pass, cockpit pass) — and submits. Components, resources and batching build without the `render`
-//! feature; everything that touches wgpu needs it.
+//! (world pass, cockpit pass) — and submits.
+//!
+//! Without the `render` feature the CPU side builds on its own: `components.rs` (what game code
+//! puts on drawables), `resources.rs` (lights, settings, frame stats), `lod.rs` (mesh level of
+//! detail), `skybox.rs` (which cubemap to draw) and `extract/` (extraction and batching). Their
+//! one part that names wgpu is in `extract/staging.rs`: the seam where extraction writes the
+//! instances straight into a renderer's instance buffer (`InstanceSink`, `InstanceStaging`),
+//! compiled only with the feature. Every other file here touches wgpu and needs it.
 mod components;
 mod extract;
 mod lod;

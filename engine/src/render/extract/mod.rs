@@ -2,7 +2,9 @@
 //! instanced draw per (layer, winding, mesh, submesh, material), with the per-instance matrices
 //! packed into one contiguous array ready for upload. Everything here builds and is benchmarked
 //! without the `render` feature; only the seam where the instances go straight into a
-//! renderer's staging memory (in `staging.rs`) names wgpu, behind that feature.
+//! renderer's staging memory names wgpu, behind that feature: its types are in `staging.rs`,
+//! and with the feature [`RenderBatches`] also holds the renderer's sink (`batches.rs`) and
+//! `extract_tables` writes through it when offered (`parallel.rs`).
 //!
 //! What lives where:
 //!
@@ -11,17 +13,21 @@
 //!   the fallback that groups every entity by its key from scratch (`extract_by_key`);
 //! - `batches.rs`: the draw list: [`InstanceData`], [`RenderLayer`], [`BatchKey`], [`Batch`],
 //!   [`RenderBatches`] and its frame steps (begin, count, layout, write);
-//! - `cull.rs`: [`Frustum`], [`BoundingSphere`] and the in-view and drawn tests;
-//! - `groups.rs`: the groups a frame counts into (`Groups`), each chunk's own (`ChunkGroups`),
-//!   what a chunk reads of the frame's (`FrameGroups`, `GroupInfo`), the [`DrawGroupCache`]
-//!   epochs and the small hash they use;
+//! - `cull.rs`: [`Frustum`], [`BoundingSphere`] and the in-view and drawn tests (`in_view`,
+//!   `is_drawn`);
+//! - `groups.rs`: the groups a frame counts into (`Groups`, `GroupEntry`), each chunk's own
+//!   (`ChunkGroups`, `ChunkEntry`), what a chunk reads of the frame's (`FrameGroups`,
+//!   `GroupInfo`), the epochs that say whose groups an entity's [`DrawGroupCache`] names (the
+//!   component itself is in `components.rs`, beside the [`Mesh`] that requires it), and the
+//!   small hash the group maps use;
 //! - `parallel.rs`: extraction table by table: the row ranges (`TableRows`), cut into chunks
 //!   and shared out over the [`ComputeTaskPool`](bevy_tasks::ComputeTaskPool)
 //!   (`extract_tables`, `share_out`), and the write pass (`write_instances`);
-//! - `staging.rs`: where the write pass puts each instance (`Places`, `Put`): sub-slices of
-//!   [`RenderBatches::instances`] (`slice_places`), or, with the `render` feature, the staging
-//!   memory of a renderer's instance buffer (`InstanceSink`, `InstanceStaging`,
-//!   `staging_places`).
+//! - `staging.rs`: where the write pass puts each instance (`Places`, `Put`, cut along each
+//!   chunk entry's `EntryRange`): sub-slices of [`RenderBatches::instances`] (`slice_places`),
+//!   or, with the `render` feature, the staging memory of a renderer's instance buffer
+//!   (`InstanceSink`, `InstanceStaging`, `staging_places`);
+//! - `testing.rs` (tests only): the helpers the tests of these files share.
 mod batches;
 mod cull;
 mod groups;
