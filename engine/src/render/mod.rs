@@ -11,14 +11,19 @@
 //! [`Renderer::insert_pass_after`]. Components, resources and batching build without the
 //! `render` feature; everything that touches wgpu needs it.
 //!
-//! Where each concern lives: `pass.rs` (the [`Pass`] trait and what a pass is handed),
-//! `passes/` (one file per pass and the pass list), `renderer.rs` (GPU copies of assets,
-//! material constants, the frame's preparation and the loop over the passes), `pipeline.rs`
-//! (layouts, uniforms, the Phong pipelines and shader hot reload), `batch.rs` (extraction and
-//! batching; its instance sink is the seam to `instance_upload.rs`), `capture.rs` and
+//! Where each concern lives. Without the `render` feature the CPU side builds on its own:
+//! `components.rs` (what game code puts on drawables), `resources.rs` (lights, settings),
+//! `lod.rs` (mesh level of detail), `skybox.rs` (which cubemap to draw) and `extract/`
+//! (extraction and batching). Their one part that names wgpu is in `extract/staging.rs`: the
+//! seam where extraction writes the instances straight into a renderer's instance buffer
+//! (`InstanceSink`, `InstanceStaging`), compiled only with the feature. With it: `pass.rs` (the
+//! [`Pass`] trait and what a pass is handed), `passes/` (one file per pass and the pass list),
+//! `renderer.rs` (GPU copies of assets, material constants, the frame's preparation and the
+//! loop over the passes), `pipeline.rs` (layouts, uniforms, the Phong pipelines, shader hot
+//! reload), `instance_upload.rs` (the instance buffer behind the seam), `capture.rs` and
 //! `surface.rs` (offscreen and window targets), `context.rs` (adapter, device, queue).
-mod batch;
 mod components;
+mod extract;
 mod lod;
 mod resources;
 mod skybox;
@@ -51,11 +56,11 @@ mod surface;
 mod texture;
 
 pub use crate::frame::{FrameStats, RenderSystems, Visibility};
-pub use batch::{
-    Batch, BatchKey, DrawGroupCache, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
+pub use components::{CockpitLayer, DrawGroupCache, Material, MaterialKey, Mesh};
+pub use extract::{
+    Batch, BatchKey, DrawableQuery, InstanceData, RenderBatches, RenderLayer,
     extract_render_batches,
 };
-pub use components::{CockpitLayer, Material, MaterialKey, Mesh};
 pub use lod::{LOD_HYSTERESIS, MeshLod, MeshLodError, MeshLods, select_mesh_lods};
 pub use resources::{
     AmbientLight, ClearColor, DebugView, DirectionalLight, GpuAssetStats, RetainCpuData,
