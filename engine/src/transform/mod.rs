@@ -5,10 +5,10 @@
 //! [`propagate_transforms`] turns every [`Transform`] into a [`GlobalTransform`]:
 //! `world = parent_world × local`, roots use their own matrix.
 mod components;
-mod systems;
+mod propagate;
 
 pub use components::{GlobalTransform, Transform};
-pub use systems::propagate_transforms;
+pub use propagate::propagate_transforms;
 
 use crate::app::{App, Plugin, PostUpdate};
 use bevy_ecs::schedule::{IntoScheduleConfigs, SystemSet};
