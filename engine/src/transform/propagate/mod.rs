@@ -302,7 +302,7 @@ fn sweep_children(
                 .min(child_ofs.len());
             let changed = ticks.changed_mut();
             let rows_len = rows.min(changed.len());
-            let rows = Rows {
+            let rows = ChildRows {
                 entities: &entities[..rows_len],
                 transforms: &transforms[..rows_len],
                 globals: &mut globals[..rows_len],
@@ -362,7 +362,7 @@ fn sweep_children(
 }
 
 /// Rows of one children table (all slices the same length) for [`sweep_children`].
-struct Rows<'a> {
+struct ChildRows<'a> {
     entities: &'a [Entity],
     transforms: &'a [Transform],
     globals: &'a mut [GlobalTransform],
@@ -373,9 +373,9 @@ struct Rows<'a> {
     has_children: bool,
 }
 
-impl<'a> Rows<'a> {
+impl<'a> ChildRows<'a> {
     /// Consecutive row ranges of at most `size` rows.
-    fn chunks(self, size: usize) -> impl Iterator<Item = Rows<'a>> {
+    fn chunks(self, size: usize) -> impl Iterator<Item = ChildRows<'a>> {
         let (has_children, this_run) = (self.has_children, self.this_run);
         self.entities
             .chunks(size)
@@ -384,7 +384,7 @@ impl<'a> Rows<'a> {
             .zip(self.child_ofs.chunks(size))
             .zip(self.ticks.chunks_mut(size))
             .map(
-                move |((((entities, transforms), globals), child_ofs), ticks)| Rows {
+                move |((((entities, transforms), globals), child_ofs), ticks)| ChildRows {
                     entities,
                     transforms,
                     globals,
