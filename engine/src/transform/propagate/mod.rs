@@ -1,8 +1,17 @@
-//! Transform propagation.
+//! Transform propagation: the [`propagate_transforms`] system, whose body runs the steps in
+//! order, and the files that hold them:
+//!
+//! - `state.rs`: the state kept between runs; steps 1 and 2, collecting the seeds and walking up
+//!   from them to the topmost ones, which detects and logs `ChildOf` cycles;
+//! - `sweep.rs`: step 3's linear sweep over the children tables, in row ranges;
+//! - `walk.rs`: step 4's depth-first walks, and all of the module's `unsafe`, under one safety
+//!   argument;
+//! - `tests.rs`: tests of the whole system.
 mod state;
 mod sweep;
 #[cfg(test)]
 mod tests;
+mod walk;
 
 use super::{GlobalTransform, Transform};
 use bevy_ecs::{
@@ -13,10 +22,9 @@ use bevy_ecs::{
     system::{Local, ParamSet, Query},
 };
 use bevy_tasks::{ComputeTaskPool, TaskPool};
-use glam::Affine3A;
 use state::PropagationState;
-use std::sync::atomic::{AtomicUsize, Ordering};
 use sweep::sweep_children;
+use walk::Work;
 
 /// Entities in a hierarchy whose `Transform` changed.
 type ChangedInHierarchy<'w, 's> =
@@ -60,10 +68,6 @@ type ChildQuery<'w, 's> = Query<
 const LINEAR_MIN_SHARE: usize = 10;
 /// ...and at least this many.
 const LINEAR_MIN_CHILDREN: usize = 1024;
-/// Below this many changed subtrees, propagation stays on the calling thread.
-const PARALLEL_MIN_SUBTREES: usize = 64;
-/// Subtrees a worker takes at a time.
-const SUBTREES_PER_CHUNK: usize = 16;
 
 /// Writes every [`GlobalTransform`] from the [`Transform`]s and the `ChildOf` hierarchy:
 /// `world = parent_world × local`; a root (no `ChildOf`, or a parent without a `Transform`)
@@ -166,260 +170,7 @@ pub fn propagate_transforms(
     //    over worker threads. A few large subtrees (a narrow top: one moved root above
     //    thousands of entities) are first opened level by level on this thread until their
     //    children can be cut into enough slices to share out.
-    let nodes = queries.p1();
-    let helpers = pool.thread_num().saturating_sub(1);
-    let mut stack = Vec::new();
-    if !work.is_empty()
-        && work.len() < PARALLEL_MIN_SUBTREES
-        && helpers > 0
-        && in_hierarchy >= NARROW_MIN_CHILDREN
-    {
-        let slices = open_narrow_top(&nodes, &work, &mut stack);
-        let next_chunk = AtomicUsize::new(0);
-        let (slices, nodes, next_chunk) = (&slices, &nodes, &next_chunk);
-        let worker = move || {
-            let mut stack = Vec::new();
-            loop {
-                let start = next_chunk.fetch_add(1, Ordering::Relaxed);
-                let Some(&(children, parent_world, parent)) = slices.get(start) else {
-                    break;
-                };
-                // SAFETY: the slices are disjoint ranges of the children of already written
-                // parents, and the walk below each child follows verified parent links only,
-                // so every GlobalTransform below is borrowed mutably by one worker, once.
-                unsafe { walk_below(nodes, children, parent_world, parent, &mut stack) };
-            }
-        };
-        if !slices.is_empty() {
-            pool.scope(|scope| {
-                for _ in 0..helpers {
-                    scope.spawn(async move { worker() });
-                }
-                worker();
-            });
-        }
-    } else if work.len() >= PARALLEL_MIN_SUBTREES && helpers > 0 {
-        let next_chunk = AtomicUsize::new(0);
-        let (work, nodes, next_chunk) = (&work, &nodes, &next_chunk);
-        let worker = move || {
-            let mut stack = Vec::new();
-            loop {
-                let start = next_chunk.fetch_add(SUBTREES_PER_CHUNK, Ordering::Relaxed);
-                let Some(chunk) = work.get(start..(start + SUBTREES_PER_CHUNK).min(work.len()))
-                else {
-                    break;
-                };
-                for &item in chunk {
-                    // SAFETY: the work items are distinct, each is the topmost changed entity
-                    // of its chain (or the child of one, already written), and the traversal
-                    // only follows verified parent links, so no two subtrees share an entity:
-                    // every GlobalTransform is borrowed mutably by one worker, once.
-                    unsafe { propagate_subtree(nodes, item, &mut stack) };
-                }
-            }
-        };
-        // The calling thread takes part: no more threads than the pool has.
-        pool.scope(|scope| {
-            for _ in 0..helpers {
-                scope.spawn(async move { worker() });
-            }
-            worker();
-        });
-    } else {
-        for &item in &work {
-            // SAFETY: as above; here a single thread visits the disjoint subtrees in turn.
-            unsafe { propagate_subtree(&nodes, item, &mut stack) };
-        }
-    }
+    walk::propagate_below(queries.p1(), &work, in_hierarchy, pool);
     work.clear();
     state.work = work;
-}
-
-/// Where depth-first propagation starts.
-#[derive(Debug, Clone, Copy)]
-enum Work {
-    /// Write this entity (from its parent's world matrix) and everything below it.
-    Top(Entity, Affine3A),
-    /// This entity is written already (with this world matrix); write everything below it.
-    Below(Entity, Affine3A),
-}
-
-/// Writes the world matrices of a [`Work`] item's subtree.
-///
-/// # Safety
-///
-/// No other reference to the `GlobalTransform` of any entity in the subtree may be alive
-/// while this runs. Children are followed only when their `ChildOf` names the parent they
-/// were reached from, so each entity below the start is visited once.
-unsafe fn propagate_subtree<'q>(
-    nodes: &'q NodeQuery,
-    start: Work,
-    stack: &mut Vec<(&'q Children, Affine3A, Entity)>,
-) {
-    stack.clear();
-    let (entity, world, children) = match start {
-        Work::Top(entity, parent_world) => {
-            // SAFETY: the caller guarantees exclusive access to this subtree.
-            let Ok((transform, mut global, children, _)) = (unsafe { nodes.get_unchecked(entity) })
-            else {
-                return;
-            };
-            let world = parent_world * transform.to_affine();
-            *global = GlobalTransform::from_affine(world);
-            (entity, world, children)
-        }
-        Work::Below(entity, world) => {
-            // SAFETY: as above; only `Children` is read here.
-            let Ok((_, _, children, _)) = (unsafe { nodes.get_unchecked(entity) }) else {
-                return;
-            };
-            (entity, world, children)
-        }
-    };
-    if let Some(children) = children {
-        stack.push((children, world, entity));
-    }
-    while let Some((children, parent_world, parent)) = stack.pop() {
-        for &child in children {
-            // SAFETY: `child` is below the start; the caller guarantees exclusive access, and
-            // the parent check below ensures no entity is fetched twice.
-            let Ok((transform, mut global, grandchildren, child_of)) =
-                (unsafe { nodes.get_unchecked(child) })
-            else {
-                continue;
-            };
-            if child_of.map(ChildOf::parent) != Some(parent) {
-                continue; // listed under a parent it does not name: not this subtree's
-            }
-            let world = parent_world * transform.to_affine();
-            *global = GlobalTransform::from_affine(world);
-            if let Some(grandchildren) = grandchildren {
-                stack.push((grandchildren, world, child));
-            }
-        }
-    }
-}
-
-/// Children a slice of [`open_narrow_top`] holds at most.
-const NARROW_SLICE_CHILDREN: usize = 256;
-/// A hierarchy with fewer children than this in all is walked on one thread, however narrow
-/// its top (splitting would cost more than it saves, and allocates).
-const NARROW_MIN_CHILDREN: usize = PARALLEL_MIN_SUBTREES * NARROW_SLICE_CHILDREN / 2;
-/// Levels [`open_narrow_top`] opens at most before it gives up on splitting.
-const NARROW_MAX_LEVELS: usize = 6;
-
-/// A run of children of one written parent: the children, the parent's world matrix and the
-/// parent.
-type ChildSlice<'q> = (&'q [Entity], Affine3A, Entity);
-
-/// For a few subtrees: writes their tops, then opens them level by level (writing each level)
-/// until the children of the last level opened can be cut into at least
-/// [`PARALLEL_MIN_SUBTREES`] slices of at most [`NARROW_SLICE_CHILDREN`], and returns those
-/// slices, whose subtrees are still to write. When no level is that wide within
-/// [`NARROW_MAX_LEVELS`] (small subtrees, long chains), it writes everything itself and
-/// returns no slices: every entity is written once either way.
-fn open_narrow_top<'q>(
-    nodes: &'q NodeQuery,
-    work: &[Work],
-    stack: &mut Vec<(&'q Children, Affine3A, Entity)>,
-) -> Vec<ChildSlice<'q>> {
-    let mut frontier: Vec<(Entity, Affine3A)> = Vec::with_capacity(work.len());
-    // Write the tops.
-    for &item in work {
-        match item {
-            Work::Top(entity, parent_world) => {
-                // SAFETY: single-threaded here; the work items are disjoint subtrees and no
-                // other reference to their components is alive.
-                let Ok((transform, mut global, children, _)) =
-                    (unsafe { nodes.get_unchecked(entity) })
-                else {
-                    continue;
-                };
-                let world = parent_world * transform.to_affine();
-                *global = GlobalTransform::from_affine(world);
-                if children.is_some() {
-                    frontier.push((entity, world));
-                }
-            }
-            Work::Below(entity, world) => frontier.push((entity, world)),
-        }
-    }
-    for _ in 0..NARROW_MAX_LEVELS {
-        let mut slices = Vec::new();
-        for &(parent, world) in &frontier {
-            let Ok((_, _, Some(children), _)) = nodes.get(parent) else {
-                continue;
-            };
-            for chunk in children.chunks(NARROW_SLICE_CHILDREN) {
-                slices.push((chunk, world, parent));
-            }
-        }
-        if slices.len() >= PARALLEL_MIN_SUBTREES || slices.is_empty() {
-            return slices;
-        }
-        // Too few: write this level and open the next.
-        let mut next = Vec::new();
-        for &(children, world, parent) in &slices {
-            for &child in children {
-                // SAFETY: single-threaded; each child is fetched once, through the parent it
-                // names.
-                let Ok((transform, mut global, grandchildren, child_of)) =
-                    (unsafe { nodes.get_unchecked(child) })
-                else {
-                    continue;
-                };
-                if child_of.map(ChildOf::parent) != Some(parent) {
-                    continue;
-                }
-                let child_world = world * transform.to_affine();
-                *global = GlobalTransform::from_affine(child_world);
-                if grandchildren.is_some() {
-                    next.push((child, child_world));
-                }
-            }
-        }
-        frontier = next;
-    }
-    // Still narrow after every level: finish the rest on this thread.
-    for &(parent, world) in &frontier {
-        // SAFETY: single-threaded; the frontier's entities are written, their subtrees not.
-        unsafe { propagate_subtree(nodes, Work::Below(parent, world), stack) };
-    }
-    Vec::new()
-}
-
-/// Writes `children` of `parent` (whose world matrix is `parent_world`) and everything below
-/// them, depth first.
-///
-/// # Safety
-///
-/// As [`propagate_subtree`]: exclusive access to the subtrees below `children`.
-unsafe fn walk_below<'q>(
-    nodes: &'q NodeQuery,
-    children: &'q [Entity],
-    parent_world: Affine3A,
-    parent: Entity,
-    stack: &mut Vec<(&'q [Entity], Affine3A, Entity)>,
-) {
-    stack.clear();
-    stack.push((children, parent_world, parent));
-    while let Some((children, parent_world, parent)) = stack.pop() {
-        for &child in children {
-            // SAFETY: the caller guarantees exclusive access; the parent check below ensures
-            // no entity is fetched twice.
-            let Ok((transform, mut global, grandchildren, child_of)) =
-                (unsafe { nodes.get_unchecked(child) })
-            else {
-                continue;
-            };
-            if child_of.map(ChildOf::parent) != Some(parent) {
-                continue;
-            }
-            let world = parent_world * transform.to_affine();
-            *global = GlobalTransform::from_affine(world);
-            if let Some(grandchildren) = grandchildren {
-                stack.push((&grandchildren[..], world, child));
-            }
-        }
-    }
 }

@@ -1,7 +1,7 @@
 //! The state [`propagate_transforms`](super::propagate_transforms) keeps between runs, and
 //! steps 1 and 2 of a run: collecting the seeds, then walking up from each to keep the topmost
 //! ones, which is where `ChildOf` cycles are detected and logged.
-use super::{ChangedInHierarchy, NodeQuery, Work};
+use super::{ChangedInHierarchy, NodeQuery, walk::Work};
 use bevy_ecs::{
     entity::{Entity, EntityHashSet},
     hierarchy::{ChildOf, Children},

@@ -2,8 +2,9 @@
 //! child is visited table by table, in storage order, instead of being looked up; a large
 //! table is cut into row ranges ([`ChildRows`]) shared out over the pool's threads.
 use super::{
-    ChildQuery, Work,
+    ChildQuery,
     state::{FreshWorld, fresh_world},
+    walk::Work,
 };
 use crate::transform::{GlobalTransform, Transform};
 use bevy_ecs::{
