@@ -4,6 +4,9 @@
 //! the child; bevy_ecs keeps [`Children`](bevy_ecs::hierarchy::Children) on the parent.
 //! [`propagate_transforms`] turns every [`Transform`] into a [`GlobalTransform`]:
 //! `world = parent_world × local`, roots use their own matrix.
+// The only `unsafe` is in `propagate/walk.rs`, under the safety argument at its top.
+#![deny(unsafe_code)]
+
 mod components;
 mod propagate;
 

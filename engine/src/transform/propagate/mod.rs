@@ -11,6 +11,8 @@ mod state;
 mod sweep;
 #[cfg(test)]
 mod tests;
+// All of the transform module's `unsafe`, under one safety argument.
+#[allow(unsafe_code)]
 mod walk;
 
 use super::{GlobalTransform, Transform};
