@@ -4,11 +4,14 @@
 //! the child; bevy_ecs keeps [`Children`](bevy_ecs::hierarchy::Children) on the parent.
 //! [`propagate_transforms`] turns every [`Transform`] into a [`GlobalTransform`]:
 //! `world = parent_world × local`, roots use their own matrix.
+// The only `unsafe` is in `propagate/walk.rs`, under the safety argument at its top.
+#![deny(unsafe_code)]
+
 mod components;
-mod systems;
+mod propagate;
 
 pub use components::{GlobalTransform, Transform};
-pub use systems::propagate_transforms;
+pub use propagate::propagate_transforms;
 
 use crate::app::{App, Plugin, PostUpdate};
 use bevy_ecs::schedule::{IntoScheduleConfigs, SystemSet};
