@@ -280,13 +280,14 @@ fn graphs() -> (Edges, Edges) {
                     continue;
                 };
                 let at = format!("{rel}:{line}");
-                if let Some(to) = target.first().filter(|t| top_modules.contains(*t)) {
-                    if to != first {
-                        top.entry(first.clone())
-                            .or_default()
-                            .entry(to.clone())
-                            .or_insert(at.clone());
-                    }
+                if let Some(to) = target
+                    .first()
+                    .filter(|t| top_modules.contains(*t) && *t != first)
+                {
+                    top.entry(first.clone())
+                        .or_default()
+                        .entry(to.clone())
+                        .or_insert(at.clone());
                 }
                 // Inside render: from a submodule's file to another submodule (render/mod.rs
                 // only declares and re-exports its children).
