@@ -24,8 +24,9 @@
 //! calls [`Renderer::render`](crate::render::Renderer::render) with the world and a target:
 //! it uploads what the batches need ([`Renderer::prepare`](crate::render::Renderer::prepare):
 //! meshes and textures by handle and generation, every batch's material constants, the
-//! instances, the sprites), records the world pass, the sprite pass, the cockpit pass and the
-//! HUD pass (the [`Hud`](crate::hud::Hud) game systems filled in `Update`/`PostUpdate`),
+//! instances), then lets each [`Pass`](crate::render::Pass) of its pass list prepare and
+//! record: world, terrain, skybox, sprites, cockpit and HUD (the [`Hud`](crate::hud::Hud) game
+//! systems filled in `Update`/`PostUpdate`), and any pass the game inserted,
 //! writes [`FrameStats`](crate::render::FrameStats) and
 //! [`GpuAssetStats`](crate::render::GpuAssetStats), and frees GPU copies no entity uses any
 //! more. The caller may record an overlay (egui) into the same encoder, then submits. A frame
