@@ -293,29 +293,8 @@ impl SpritePass {
             return 0;
         };
         // 2. The pass.
-        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-            label: Some("sprite pass"),
-            color_attachments: &[Some(wgpu::RenderPassColorAttachment {
-                view: color.view,
-                depth_slice: None,
-                resolve_target: None,
-                ops: wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Store,
-                },
-            })],
-            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                view: depth,
-                depth_ops: Some(wgpu::Operations {
-                    load: wgpu::LoadOp::Load,
-                    store: wgpu::StoreOp::Discard,
-                }),
-                stencil_ops: None,
-            }),
-            timestamp_writes: None,
-            occlusion_query_set: None,
-            multiview_mask: None,
-        });
+        let mut pass =
+            super::load_pass(encoder, "sprite pass", color, depth, wgpu::StoreOp::Discard);
         pass.set_bind_group(0, &self.frame_bind_group, &[]);
         pass.set_vertex_buffer(0, instances.slice(..));
         let mut calls = 0;
