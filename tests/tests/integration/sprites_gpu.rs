@@ -6,7 +6,8 @@
 //! Without an adapter each test prints one skip line and passes, unless `ENGINE_REQUIRE_GPU=1`.
 //! Golden references live in `tests/golden/`; `UPDATE_GOLDEN=1` rewrites them, a missing one
 //! fails.
-use anyhow::{Context as _, Result, bail};
+use crate::golden::check_golden;
+use anyhow::{Context as _, Result};
 use engine::app::{App, Time};
 use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
 use engine::particles::ParticleEmitter;
@@ -16,7 +17,7 @@ use engine::transform::Transform;
 use engine_tests::{app, camera_at, cube, gpu};
 use glam::{Vec2, Vec3, Vec4};
 use image::RgbaImage;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
 const W: u32 = 128;
@@ -138,70 +139,6 @@ fn a_sprite_behind_an_opaque_cube_is_hidden_and_one_in_front_is_not() -> Result<
         "in front of the cube it covers it: {:?}",
         centre(&in_front)
     );
-    Ok(())
-}
-
-fn golden_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("golden")
-}
-
-/// Compares with `tests/golden/<case>.png`: a channel may differ by 3/255 and at most 0.2 % of
-/// the pixels may exceed it. On failure writes `<case>-actual.png` and `<case>-diff.png`.
-fn check_golden(case: &str, actual: &RgbaImage) -> Result<()> {
-    let dir = golden_dir();
-    let reference = dir.join(format!("{case}.png"));
-    let actual_path = dir.join(format!("{case}-actual.png"));
-    let diff_path = dir.join(format!("{case}-diff.png"));
-    if std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1") {
-        actual.save(&reference)?;
-        return Ok(());
-    }
-    let expected = match image::open(&reference) {
-        Ok(i) => i.to_rgba8(),
-        Err(e) => {
-            actual.save(&actual_path)?;
-            bail!(
-                "missing golden {} ({e}); actual written to {}; run with UPDATE_GOLDEN=1 to accept",
-                reference.display(),
-                actual_path.display()
-            );
-        }
-    };
-    if expected.dimensions() != actual.dimensions() {
-        actual.save(&actual_path)?;
-        bail!(
-            "{case}: size {:?} != {:?}",
-            actual.dimensions(),
-            expected.dimensions()
-        );
-    }
-    let mut diff = RgbaImage::new(actual.width(), actual.height());
-    let mut bad = 0usize;
-    for (x, y, a) in actual.enumerate_pixels() {
-        let e = expected.get_pixel(x, y);
-        let d = (0..4).map(|c| a[c].abs_diff(e[c])).max().unwrap_or(0);
-        diff.put_pixel(
-            x,
-            y,
-            if d > 3 {
-                image::Rgba([255, 0, 255, 255])
-            } else {
-                *a
-            },
-        );
-        bad += usize::from(d > 3);
-    }
-    let budget = (actual.width() * actual.height()) as usize / 500;
-    if bad > budget {
-        actual.save(&actual_path)?;
-        diff.save(&diff_path)?;
-        bail!(
-            "{case}: {bad} pixels differ by more than 3/255 (budget {budget}); see {}",
-            diff_path.display()
-        );
-    }
-    let _ = std::fs::remove_file(&actual_path);
-    let _ = std::fs::remove_file(&diff_path);
     Ok(())
 }
 

@@ -5,6 +5,7 @@
 //!
 //! Without an adapter each test prints one skip line and passes, unless `ENGINE_REQUIRE_GPU=1`.
 //! `UPDATE_GOLDEN=1` rewrites `tests/golden/terrain_*.png`; a missing one fails.
+use crate::golden::{check_golden, golden_dir};
 use anyhow::{Context as _, Result, bail, ensure};
 use engine::render::passes::terrain::{TERRAIN_WGSL, TerrainUniform};
 use engine::render::{ClearColor, DirectionalLight, FrameStats, Renderer, capture_app_frame};
@@ -12,7 +13,6 @@ use engine_tests::terrain::{add_terrain, camera, coloured_hills, hills};
 use engine_tests::{app, gpu};
 use glam::{Vec2, Vec3, Vec4};
 use image::RgbaImage;
-use std::path::{Path, PathBuf};
 use wgpu::util::DeviceExt;
 
 const W: u32 = 256;
@@ -194,51 +194,6 @@ fn the_shader_height_equals_the_cpu_height_query() -> Result<()> {
 }
 
 // ---------------------------------------------------------------- renders
-
-fn golden_dir() -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("golden")
-}
-
-/// Compares with `tests/golden/<case>.png` like the renderer's goldens: a channel may differ
-/// by 3, at most 1/500 of the pixels more. On failure writes `<case>-actual.png`.
-fn check_golden(case: &str, actual: &RgbaImage) -> Result<()> {
-    let (tolerance, budget) = (3u8, (actual.width() * actual.height()) as usize / 500);
-    let reference = golden_dir().join(format!("{case}.png"));
-    let actual_path = golden_dir().join(format!("{case}-actual.png"));
-    if std::env::var("UPDATE_GOLDEN").is_ok_and(|v| v == "1") {
-        actual.save(&reference)?;
-        let _ = std::fs::remove_file(&actual_path);
-        return Ok(());
-    }
-    let expected = match image::open(&reference) {
-        Ok(i) => i.to_rgba8(),
-        Err(e) => {
-            actual.save(&actual_path)?;
-            bail!(
-                "missing golden {} ({e}); run with UPDATE_GOLDEN=1 to accept",
-                reference.display()
-            );
-        }
-    };
-    ensure!(
-        expected.dimensions() == actual.dimensions(),
-        "{case}: size differs"
-    );
-    let bad = actual
-        .pixels()
-        .zip(expected.pixels())
-        .filter(|(a, e)| (0..4).any(|c| a[c].abs_diff(e[c]) > tolerance))
-        .count();
-    if bad > budget {
-        actual.save(&actual_path)?;
-        bail!(
-            "{case}: {bad} pixels differ (budget {budget}); see {}",
-            actual_path.display()
-        );
-    }
-    let _ = std::fs::remove_file(&actual_path);
-    Ok(())
-}
 
 fn is_background(p: &image::Rgba<u8>) -> bool {
     p[0] > 200 && p[1] < 80 && p[2] > 200
