@@ -45,8 +45,6 @@ pub struct HudPass {
     vertices: GrowBuffer<HudVertex>,
     /// Vertices written by the last `update` (0: nothing to draw).
     count: u64,
-    /// The format they were written for.
-    format: Option<wgpu::TextureFormat>,
 }
 
 impl HudPass {
@@ -104,7 +102,6 @@ impl HudPass {
                 MIN_VERTEX_CAPACITY,
             ),
             count: 0,
-            format: None,
         }
     }
 
@@ -154,7 +151,6 @@ impl HudPass {
         ctx.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
         self.count = count;
-        self.format = Some(format);
     }
 
     /// Builds the pipeline for `format` on first use; `false` if that failed (now or before).
@@ -193,10 +189,14 @@ impl Pass for HudPass {
     }
 
     fn record(&mut self, ctx: &mut RecordContext<'_>) -> PassStats {
-        let (Some(format), Some(buffer)) = (self.format, self.vertices.buffer()) else {
+        let Some(buffer) = self.vertices.buffer() else {
             return PassStats::default();
         };
-        let Some(Some(pipeline)) = self.pipelines.get(&format).filter(|_| self.count > 0) else {
+        let pipeline = self
+            .pipelines
+            .get(&ctx.target.format)
+            .filter(|_| self.count > 0);
+        let Some(Some(pipeline)) = pipeline else {
             return PassStats::default();
         };
         let mut pass = ctx.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
