@@ -6,9 +6,10 @@
 //! cargo run -p engine --example custom_pass -- --out vignette.png
 //! ```
 //!
-//! The pass implements [`Pass`]: `prepare` builds its pipeline for the target's format on first
-//! use, `record` begins a render pass on the frame's encoder and draws. One line adds it:
-//! `renderer.insert_pass_after(passes::COCKPIT, Vignette::default())`. Exit 0 with the PNG
+//! The pass implements [`Pass`]: `prepare` builds its pipeline for the target's format in the
+//! renderer's pipeline cache on first use, `record` looks it up, begins a render pass on the
+//! frame's encoder and draws. One line adds it:
+//! `renderer.insert_pass_after(passes::COCKPIT, Vignette)`. Exit 0 with the PNG
 //! written, 1 with an `error:` line.
 use anyhow::{Context as _, Result, bail};
 use engine::app::{App, Time};
@@ -16,8 +17,8 @@ use engine::assets::{Assets, MeshData};
 use engine::camera::{Camera, CameraPlugin};
 use engine::render::wgpu;
 use engine::render::{
-    ClearColor, GpuContext, Material, Mesh, Pass, PassStats, PrepareContext, RecordContext,
-    RenderError, RenderPlugin, Renderer, RendererConfig, capture_app_frame, passes,
+    ClearColor, GpuContext, Material, Mesh, Pass, PassStats, PipelineKey, PrepareContext,
+    RecordContext, RenderError, RenderPlugin, Renderer, RendererConfig, capture_app_frame, passes,
 };
 use engine::transform::{Transform, TransformPlugin};
 use glam::{Vec3, Vec4};
@@ -49,10 +50,18 @@ fn fs_main(in: Out) -> @location(0) vec4<f32> {
 }
 "#;
 
-/// The vignette pass: its pipeline per output format, built on first use.
+/// The vignette pass. It holds no GPU object of its own: its pipeline, one per output format,
+/// is built on first use in the renderer's pipeline cache, so a renderer that replaces a lost
+/// device simply builds it again.
 #[derive(Debug, Default)]
-pub struct Vignette {
-    pipeline: Option<(wgpu::TextureFormat, wgpu::RenderPipeline)>,
+pub struct Vignette;
+
+impl Vignette {
+    /// The key of its pipeline for a `format` output (single-sampled: it draws after the
+    /// cockpit pass resolved the frame).
+    fn key(format: wgpu::TextureFormat) -> PipelineKey {
+        PipelineKey::new("vignette", format, 1)
+    }
 }
 
 impl Pass for Vignette {
@@ -62,46 +71,14 @@ impl Pass for Vignette {
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) -> Result<(), RenderError> {
         let format = ctx.target.format;
-        if self.pipeline.as_ref().is_some_and(|(f, _)| *f == format) {
-            return Ok(());
-        }
         let device = &ctx.gpu.device;
-        let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
-            label: Some("vignette shader"),
-            source: wgpu::ShaderSource::Wgsl(VIGNETTE_WGSL.into()),
-        });
-        let pipeline = device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
-            label: Some("vignette pipeline"),
-            layout: None,
-            vertex: wgpu::VertexState {
-                module: &module,
-                entry_point: Some("vs_main"),
-                compilation_options: Default::default(),
-                buffers: &[],
-            },
-            fragment: Some(wgpu::FragmentState {
-                module: &module,
-                entry_point: Some("fs_main"),
-                compilation_options: Default::default(),
-                targets: &[Some(wgpu::ColorTargetState {
-                    format,
-                    blend: Some(wgpu::BlendState::ALPHA_BLENDING),
-                    write_mask: wgpu::ColorWrites::ALL,
-                })],
-            }),
-            primitive: wgpu::PrimitiveState::default(),
-            // After the cockpit pass: the single-sample output, no depth.
-            depth_stencil: None,
-            multisample: wgpu::MultisampleState::default(),
-            multiview_mask: None,
-            cache: None,
-        });
-        self.pipeline = Some((format, pipeline));
+        ctx.pipelines
+            .get_or_build(Self::key(format), |_| Ok(build_pipeline(device, format)));
         Ok(())
     }
 
     fn record(&mut self, ctx: &mut RecordContext<'_>) -> PassStats {
-        let Some((_, pipeline)) = &self.pipeline else {
+        let Some(pipeline) = ctx.pipelines.get(Self::key(ctx.target.format)) else {
             return PassStats::default();
         };
         let mut pass = ctx.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -127,6 +104,40 @@ impl Pass for Vignette {
             triangles: 0,
         }
     }
+}
+
+/// The vignette's pipeline for a `format` output.
+fn build_pipeline(device: &wgpu::Device, format: wgpu::TextureFormat) -> wgpu::RenderPipeline {
+    let module = device.create_shader_module(wgpu::ShaderModuleDescriptor {
+        label: Some("vignette shader"),
+        source: wgpu::ShaderSource::Wgsl(VIGNETTE_WGSL.into()),
+    });
+    device.create_render_pipeline(&wgpu::RenderPipelineDescriptor {
+        label: Some("vignette pipeline"),
+        layout: None,
+        vertex: wgpu::VertexState {
+            module: &module,
+            entry_point: Some("vs_main"),
+            compilation_options: Default::default(),
+            buffers: &[],
+        },
+        fragment: Some(wgpu::FragmentState {
+            module: &module,
+            entry_point: Some("fs_main"),
+            compilation_options: Default::default(),
+            targets: &[Some(wgpu::ColorTargetState {
+                format,
+                blend: Some(wgpu::BlendState::ALPHA_BLENDING),
+                write_mask: wgpu::ColorWrites::ALL,
+            })],
+        }),
+        primitive: wgpu::PrimitiveState::default(),
+        // After the cockpit pass: the single-sample output, no depth.
+        depth_stencil: None,
+        multisample: wgpu::MultisampleState::default(),
+        multiview_mask: None,
+        cache: None,
+    })
 }
 
 /// A lit cube on a light grey background in front of a camera.
@@ -166,7 +177,7 @@ pub fn render(
         },
     )?;
     if vignette {
-        renderer.insert_pass_after(passes::COCKPIT, Vignette::default())?;
+        renderer.insert_pass_after(passes::COCKPIT, Vignette)?;
     }
     let mut app = build_app();
     Ok(capture_app_frame(&mut renderer, &mut app, width, height)?)

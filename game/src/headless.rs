@@ -26,7 +26,7 @@ pub fn run(cli: &Cli, mut app: App, mut script: Option<InputScript>) -> Result<O
     )
     .context("cannot start the renderer")?;
     app.insert_resource(ViewportSize { width, height });
-    let target = OffscreenTarget::new(&renderer, width, height)
+    let mut target = OffscreenTarget::new(&renderer, width, height)
         .context("cannot create the offscreen target")?;
     let mut times = FrameTimes::default();
     let mut probe = crate::stats::GroundProbe::default();

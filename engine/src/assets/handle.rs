@@ -109,6 +109,19 @@ impl<T: Send + Sync + 'static> Assets<T> {
         }
     }
 
+    /// Adds an asset read from the file at `path` by a loader that keeps its own cache (a
+    /// model importer): [`Self::path`] names the file, so the renderer may drop the CPU copy
+    /// after upload and read the file again when it needs the data back (a lost GPU device),
+    /// but [`Self::get_or_load`] does not return it for that path.
+    pub fn add_from_file(&mut self, asset: T, path: &Path) -> Handle<T> {
+        let handle = self.add(asset);
+        if let Some(slot) = self.slots.get_mut(handle.index as usize) {
+            // A tag no `get_or_load` uses: the path is recorded, not registered.
+            slot.source = Some((key_path(path), u32::MAX));
+        }
+        handle
+    }
+
     /// The asset behind a handle; `None` once removed.
     pub fn get(&self, handle: Handle<T>) -> Option<&T> {
         self.slots

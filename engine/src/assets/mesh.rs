@@ -114,8 +114,8 @@ impl MeshData {
 
     /// Drops the vertices and indices (their memory too), keeping bounds, submesh ranges and
     /// material names: what culling, batching and scene code need once the mesh is on the GPU.
-    /// The renderer calls this after uploading unless the mesh is listed in
-    /// `render::RetainCpuData`. Replacing the asset (`Assets::replace`) brings data back.
+    /// The renderer calls this after uploading a mesh read from a file (one the file can give
+    /// back) unless it is listed in `render::RetainCpuData`. Replacing the asset (`Assets::replace`) brings data back.
     pub fn release_cpu_data(&mut self) {
         self.vertices = Vec::new();
         self.indices = Vec::new();

@@ -20,6 +20,7 @@ mod mesh;
 mod normals;
 mod obj;
 mod report;
+mod restore;
 mod shapes;
 mod t3d;
 mod tangents;
@@ -38,6 +39,7 @@ pub use material::{Material, resolve_texture_path};
 pub use mesh::{Aabb, MeshData, Submesh, Vertex};
 pub use obj::{IMPORTER_VERSION, ImportOptions, Model, import_obj, import_obj_bytes};
 pub use report::{ImportReport, ImportWarning, WarningKind};
+pub use restore::RestoreCpuData;
 pub use t3d::{
     T3D_FORMAT_VERSION, T3D_MAGIC, T3dFile, read_t3d, read_t3d_bytes, write_t3d, write_t3d_bytes,
 };

@@ -200,8 +200,8 @@ impl TextureData {
     }
 
     /// Drops the texels of every mip level (their memory too), keeping size, colour space and
-    /// source size. The renderer calls this after uploading unless the texture is listed in
-    /// `render::RetainCpuData`. Replacing the asset (`Assets::replace`) brings texels back.
+    /// source size. The renderer calls this after uploading a texture read from a file (one
+    /// the file can give back) unless it is listed in `render::RetainCpuData`. Replacing the asset (`Assets::replace`) brings texels back.
     pub fn release_cpu_data(&mut self) {
         self.mips = Vec::new();
     }

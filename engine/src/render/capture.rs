@@ -30,6 +30,9 @@ pub fn capture_app_frame(
 #[derive(Debug)]
 pub struct OffscreenTarget {
     view: wgpu::TextureView,
+    /// The device the target was made on (a renderer that replaced a lost device draws into
+    /// a new one).
+    device: wgpu::Device,
     width: u32,
     height: u32,
 }
@@ -62,18 +65,38 @@ impl OffscreenTarget {
         });
         Ok(Self {
             view,
+            device: ctx.device.clone(),
             width,
             height,
         })
     }
 
     /// Renders what the last `Render` schedule extracted from `world`, submits it and waits
-    /// for the GPU to finish, so the time taken is the frame's.
+    /// for the GPU to finish, so the time taken is the frame's. When the device is lost the
+    /// renderer replaces it ([`Renderer::recover`]), the target is made again on the new one
+    /// and the frame drawn again.
     pub fn render_and_wait(
-        &self,
+        &mut self,
         renderer: &mut Renderer,
         world: &mut World,
     ) -> Result<(), RenderError> {
+        match self.render_once(renderer, world) {
+            Err(_) if renderer.context().is_lost() => {
+                renderer.recover(world, None)?;
+                self.render_once(renderer, world)
+            }
+            done => done,
+        }
+    }
+
+    fn render_once(
+        &mut self,
+        renderer: &mut Renderer,
+        world: &mut World,
+    ) -> Result<(), RenderError> {
+        if renderer.context().device != self.device {
+            *self = Self::new(renderer, self.width, self.height)?;
+        }
         let ctx = renderer.context().clone();
         let mut encoder = ctx
             .device
@@ -102,8 +125,25 @@ impl OffscreenTarget {
 }
 
 /// Renders what the last `Render` schedule extracted from `world` into a `width × height`
-/// offscreen texture and reads it back (rows unpadded, top row first).
+/// offscreen texture and reads it back (rows unpadded, top row first). When the device is
+/// lost the renderer replaces it ([`Renderer::recover`]) and the frame is drawn again on the
+/// new one.
 pub fn capture_world(
+    renderer: &mut Renderer,
+    world: &mut World,
+    width: u32,
+    height: u32,
+) -> Result<image::RgbaImage, RenderError> {
+    match capture_once(renderer, world, width, height) {
+        Err(_) if renderer.context().is_lost() => {
+            renderer.recover(world, None)?;
+            capture_once(renderer, world, width, height)
+        }
+        done => done,
+    }
+}
+
+fn capture_once(
     renderer: &mut Renderer,
     world: &mut World,
     width: u32,

@@ -121,6 +121,13 @@ impl GpuContext {
         })
     }
 
+    /// A new adapter and device from the same instance, for a context whose device was lost
+    /// (see [`Renderer::recover`](super::Renderer::recover)); `surface`: the window surface
+    /// the new adapter must present to, if any. The same environment variables choose it.
+    pub fn recreate(&self, surface: Option<&wgpu::Surface<'_>>) -> Result<Self, RenderError> {
+        Self::from_instance(self.instance.clone(), surface)
+    }
+
     /// `true` once the device is lost: later GPU calls do nothing; rebuild the context.
     pub fn is_lost(&self) -> bool {
         self.lost.load(Ordering::SeqCst)

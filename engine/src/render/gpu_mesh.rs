@@ -38,29 +38,64 @@ impl GpuMesh {
         if mesh.vertices.is_empty() || mesh.indices.len() < 3 {
             return None;
         }
+        let buffer = |what: &str, contents: &[u8], usage| {
+            device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some(&format!("{label} {what}")),
+                contents,
+                // COPY_DST: a reload of the same size is written in place (`update`).
+                usage: usage | wgpu::BufferUsages::COPY_DST,
+            })
+        };
+        let vertex_buffer = buffer("vertices", mesh.vertex_bytes(), wgpu::BufferUsages::VERTEX);
+        let index_buffer = buffer("indices", mesh.index_bytes(), wgpu::BufferUsages::INDEX);
+        Some(Self::with_buffers(mesh, vertex_buffer, index_buffer))
+    }
+
+    /// Uploads `mesh` like [`Self::upload`], into `old`'s buffers when their sizes are the
+    /// mesh's (a reload of the same shape), else into new ones.
+    pub fn update(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        old: Option<Self>,
+        mesh: &MeshData,
+        label: &str,
+    ) -> Option<Self> {
+        let same_size = |old: &Self| {
+            old.vertex_buffer.size() == mesh.vertex_bytes().len() as u64
+                && old.index_buffer.size() == mesh.index_bytes().len() as u64
+        };
+        match old.filter(same_size) {
+            Some(old) if mesh.indices.len() >= 3 => {
+                queue.write_buffer(&old.vertex_buffer, 0, mesh.vertex_bytes());
+                queue.write_buffer(&old.index_buffer, 0, mesh.index_bytes());
+                Some(Self::with_buffers(
+                    mesh,
+                    old.vertex_buffer,
+                    old.index_buffer,
+                ))
+            }
+            _ => Self::upload(device, mesh, label),
+        }
+    }
+
+    fn with_buffers(
+        mesh: &MeshData,
+        vertex_buffer: wgpu::Buffer,
+        index_buffer: wgpu::Buffer,
+    ) -> Self {
         let count = (mesh.indices.len() - mesh.indices.len() % 3) as u32;
-        let vertex_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(&format!("{label} vertices")),
-            contents: mesh.vertex_bytes(),
-            usage: wgpu::BufferUsages::VERTEX,
-        });
-        let index_buffer = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
-            label: Some(&format!("{label} indices")),
-            contents: mesh.index_bytes(),
-            usage: wgpu::BufferUsages::INDEX,
-        });
         let submeshes = mesh
             .submeshes
             .iter()
             .map(|s| s.index_range.start.min(count)..s.index_range.end.min(count))
             .collect();
-        Some(Self {
+        Self {
             vertex_buffer,
             index_buffer,
             indices: 0..count,
             submeshes,
             bytes: (mesh.vertex_bytes().len() + mesh.index_bytes().len()) as u64,
-        })
+        }
     }
 
     /// The index range of a submesh (`None`: everything). An unknown submesh draws nothing.
@@ -69,5 +104,11 @@ impl GpuMesh {
             None => self.indices.clone(),
             Some(i) => self.submeshes.get(i as usize).cloned().unwrap_or(0..0),
         }
+    }
+}
+
+impl super::residency::GpuBytes for GpuMesh {
+    fn gpu_bytes(&self) -> u64 {
+        self.bytes
     }
 }

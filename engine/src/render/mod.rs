@@ -18,9 +18,10 @@
 //! seam where extraction writes the instances straight into a renderer's instance buffer
 //! (`InstanceSink`, `InstanceStaging`), compiled only with the feature. With it: `pass.rs` (the
 //! [`Pass`] trait and what a pass is handed), `passes/` (one file per pass and the pass list),
-//! `renderer.rs` (GPU copies of assets, material constants, the frame's preparation and the
-//! loop over the passes), `pipeline.rs` (layouts, uniforms, the Phong pipelines, shader hot
-//! reload), `instance_upload.rs` (the instance buffer behind the seam), `capture.rs` and
+//! `renderer.rs` (material constants, the frame's preparation, the loop over the passes and
+//! recovery from a lost device), `residency.rs` (the one cache of GPU copies of assets: meshes,
+//! textures, cubemaps, terrain maps), `pipeline_cache.rs` (every pass's pipelines, by
+//! [`PipelineKey`]), `pipeline.rs` (layouts, uniforms, the Phong shader and its hot reload), `instance_upload.rs` (the instance buffer behind the seam), `capture.rs` and
 //! `surface.rs` (offscreen and window targets), `context.rs` (adapter, device, queue).
 mod components;
 mod extract;
@@ -49,7 +50,11 @@ pub mod passes;
 #[cfg(feature = "render")]
 mod pipeline;
 #[cfg(feature = "render")]
+mod pipeline_cache;
+#[cfg(feature = "render")]
 mod renderer;
+#[cfg(feature = "render")]
+mod residency;
 #[cfg(feature = "render")]
 mod surface;
 #[cfg(feature = "render")]
@@ -85,11 +90,15 @@ pub use pass::{
 };
 #[cfg(feature = "render")]
 pub use pipeline::{
-    BindGroupLayouts, DEPTH_FORMAT, FrameUniform, MaterialUniform, SHADERS, default_shader_dir,
-    sample_count_for, validate_wgsl,
+    BindGroupLayouts, DEPTH_FORMAT, FrameUniform, MaterialUniform, PHONG_PIPELINES, SHADERS,
+    default_shader_dir, phong_variant, sample_count_for, validate_wgsl,
 };
 #[cfg(feature = "render")]
-pub use renderer::{PreparedFrame, RenderTarget, Renderer, RendererConfig, SWEEP_INTERVAL};
+pub use pipeline_cache::{PipelineCache, PipelineKey};
+#[cfg(feature = "render")]
+pub use renderer::{
+    DeviceRecovery, PreparedFrame, RenderTarget, Renderer, RendererConfig, SWEEP_INTERVAL,
+};
 #[cfg(feature = "render")]
 pub use surface::{Acquired, SurfaceFrame, acquire, render_to_surface, surface_config};
 #[cfg(feature = "render")]

@@ -14,6 +14,7 @@
 use super::context::GpuContext;
 use super::error::RenderError;
 use super::gpu_mesh::GpuMesh;
+use super::pipeline_cache::PipelineCache;
 use crate::assets::{Handle, TextureData};
 use crate::camera::CameraView;
 use bevy_ecs::world::World;
@@ -110,6 +111,11 @@ pub struct PrepareContext<'a> {
     pub target: TargetInfo,
     /// The layout of bind group 0 (the frame uniform), for pipelines that read it.
     pub frame_layout: &'a wgpu::BindGroupLayout,
+    /// The renderer's pipeline cache: build the pipelines the target needs here
+    /// ([`PipelineCache::get_or_build`]), look them up in [`Pass::record`].
+    pub pipelines: &'a mut PipelineCache,
+    /// Frames drawn so far, this one included (a clock for caches a pass keeps).
+    pub frame: u64,
     pub(crate) uploaded: bool,
 }
 
@@ -146,6 +152,8 @@ pub struct RecordContext<'a> {
     pub textures: TextureLookup<'a>,
     /// What a missing map samples: 1×1 white.
     pub white: &'a wgpu::TextureView,
+    /// The pipelines built in [`Pass::prepare`], by key.
+    pub pipelines: &'a PipelineCache,
     /// Frames drawn so far, this one included (a clock for caches a pass keeps).
     pub frame: u64,
 }
@@ -205,4 +213,15 @@ pub trait Pass: Any + fmt::Debug {
 
     /// Records the pass into `ctx.encoder`; returns what it recorded.
     fn record(&mut self, ctx: &mut RecordContext<'_>) -> PassStats;
+
+    /// Called when the renderer replaced a lost GPU device with `gpu`
+    /// ([`Renderer::recover`](super::Renderer::recover)): drop every GPU object the pass made
+    /// on the old device and make what it needs on the new one (here, or in its next
+    /// [`prepare`](Pass::prepare)). Pipelines in the [`PipelineCache`] are built again by
+    /// themselves: a pass that keeps its pipelines there and makes its other objects in
+    /// `prepare` has nothing to do. The engine's own passes are made anew instead.
+    fn device_replaced(&mut self, gpu: &GpuContext) -> Result<(), RenderError> {
+        let _ = gpu;
+        Ok(())
+    }
 }

@@ -6,8 +6,8 @@
 //! ← `pipeline` (this file) ← `renderer` (uploads, caches, passes) ← `capture` / `surface`.
 use super::extract::InstanceData;
 use super::gpu_mesh::vertex_layout;
+use super::pipeline_cache::{PipelineCache, PipelineKey};
 use super::resources::ShaderError;
-use std::collections::HashMap;
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant, SystemTime};
 
@@ -232,18 +232,21 @@ pub fn default_shader_dir() -> Option<PathBuf> {
     found.parent().map(Path::to_path_buf)
 }
 
-/// What a pipeline variant is built for.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub struct PipelineKey {
-    /// Colour target format.
-    pub format: wgpu::TextureFormat,
-    /// MSAA samples.
-    pub samples: u32,
-    /// `Cw` for ordinary instances, `Ccw` for mirrored ones.
-    pub front_face: wgpu::FrontFace,
+/// The [`PipelineKey::pass`] of the Phong pipelines (the world and cockpit passes draw with
+/// them); their variant is the front face ([`phong_variant`]).
+pub const PHONG_PIPELINES: &str = "phong";
+
+/// The Phong pipeline variant for `front_face`: 0 for ordinary instances (`Cw`), 1 for
+/// mirrored ones (`Ccw`).
+pub fn phong_variant(front_face: wgpu::FrontFace) -> u32 {
+    match front_face {
+        wgpu::FrontFace::Cw => 0,
+        wgpu::FrontFace::Ccw => 1,
+    }
 }
 
-/// The Phong shader's module and its pipeline variants. Lives in the renderer.
+/// The Phong shader's module, its layouts and hot reload; its pipeline variants live in the
+/// renderer's [`PipelineCache`] under [`PHONG_PIPELINES`]. Lives in the renderer.
 #[derive(Debug)]
 pub struct Pipelines {
     dir: Option<PathBuf>,
@@ -255,7 +258,6 @@ pub struct Pipelines {
     module: wgpu::ShaderModule,
     layouts: BindGroupLayouts,
     layout: wgpu::PipelineLayout,
-    variants: HashMap<PipelineKey, wgpu::RenderPipeline>,
     /// Errors of the last (re)build; empty when it succeeded.
     pub errors: Vec<ShaderError>,
     /// Successful builds so far.
@@ -307,7 +309,6 @@ impl Pipelines {
             module,
             layouts,
             layout,
-            variants: HashMap::new(),
             errors,
             generation: 1,
         })
@@ -318,42 +319,26 @@ impl Pipelines {
         &self.layouts
     }
 
-    /// The pipeline for `key`, built on first use. `None` only if building it failed (logged,
-    /// and recorded in [`Self::errors`]).
-    pub fn get(
+    /// Builds the Phong pipeline for `key` (the cache's builder); a failure is also recorded
+    /// in [`Self::errors`].
+    pub fn build(
         &mut self,
         device: &wgpu::Device,
         key: PipelineKey,
-    ) -> Option<&wgpu::RenderPipeline> {
-        if !self.variants.contains_key(&key) {
-            match build_pipeline(device, &self.layout, &self.module, key) {
-                Ok(p) => {
-                    self.variants.insert(key, p);
-                }
-                Err(message) => {
-                    let e = ShaderError {
-                        file: display_name(self.dir.as_deref(), self.file),
-                        line: 0,
-                        column: 0,
-                        message,
-                    };
-                    log::error!("{e}");
-                    self.errors.push(e);
-                    return None;
-                }
-            }
-        }
-        self.variants.get(&key)
-    }
-
-    /// The pipeline for `key` if it is built.
-    pub fn cached(&self, key: PipelineKey) -> Option<&wgpu::RenderPipeline> {
-        self.variants.get(&key)
+    ) -> Result<wgpu::RenderPipeline, String> {
+        build_pipeline(device, &self.layout, &self.module, key).inspect_err(|message| {
+            self.errors.push(ShaderError {
+                file: display_name(self.dir.as_deref(), self.file),
+                line: 0,
+                column: 0,
+                message: message.clone(),
+            });
+        })
     }
 
     /// Checks the shader file's modification time, at most every [`RELOAD_POLL_INTERVAL`],
     /// and reloads when it changed. Returns `true` when new pipelines are in use.
-    pub fn poll_changes(&mut self, device: &wgpu::Device) -> bool {
+    pub fn poll_changes(&mut self, device: &wgpu::Device, cache: &mut PipelineCache) -> bool {
         if self.last_poll.elapsed() < RELOAD_POLL_INTERVAL {
             return false;
         }
@@ -365,14 +350,14 @@ impl Pipelines {
         if now.is_none() || now == self.modified {
             return false;
         }
-        self.reload(device)
+        self.reload(device, cache)
     }
 
     /// Reloads the shader from disk now (the game binds this to F5). On any error — parse,
     /// validation, module or pipeline creation — the old pipelines stay in use and the error,
     /// with file, line and column, goes to [`Self::errors`] and the log. Returns `true` when
-    /// the new shader is in use.
-    pub fn reload(&mut self, device: &wgpu::Device) -> bool {
+    /// the new shader is in use (every Phong pipeline of `cache` rebuilt from it).
+    pub fn reload(&mut self, device: &wgpu::Device, cache: &mut PipelineCache) -> bool {
         let Some(path) = self.dir.as_ref().map(|d| d.join(self.file)) else {
             // No folder: the embedded copy is all there is.
             self.source = self.embedded.to_owned();
@@ -403,12 +388,10 @@ impl Pipelines {
                 return false;
             }
         };
-        let mut variants = HashMap::new();
-        for key in self.variants.keys() {
-            match build_pipeline(device, &self.layout, &module, *key) {
-                Ok(p) => {
-                    variants.insert(*key, p);
-                }
+        let mut variants = Vec::new();
+        for key in cache.keys_of(PHONG_PIPELINES) {
+            match build_pipeline(device, &self.layout, &module, key) {
+                Ok(p) => variants.push((key, p)),
                 Err(message) => {
                     self.fail(ShaderError {
                         file: name,
@@ -421,7 +404,7 @@ impl Pipelines {
             }
         }
         self.module = module;
-        self.variants = variants;
+        cache.replace_pass(PHONG_PIPELINES, variants);
         self.source = source;
         self.errors.clear();
         self.generation += 1;
@@ -563,9 +546,14 @@ fn build_pipeline(
     module: &wgpu::ShaderModule,
     key: PipelineKey,
 ) -> Result<wgpu::RenderPipeline, String> {
+    let front_face = if key.variant == phong_variant(wgpu::FrontFace::Ccw) {
+        wgpu::FrontFace::Ccw
+    } else {
+        wgpu::FrontFace::Cw
+    };
     let label = format!(
-        "phong pipeline ({:?}, {}x, front {:?})",
-        key.format, key.samples, key.front_face
+        "phong pipeline ({:?}, {}x, front {front_face:?})",
+        key.format, key.samples
     );
     let instance_layout = wgpu::VertexBufferLayout {
         array_stride: size_of::<InstanceData>() as wgpu::BufferAddress,
@@ -579,7 +567,7 @@ fn build_pipeline(
             layout,
             module,
             buffers: &[Some(vertex_layout()), Some(instance_layout)],
-            front_face: key.front_face,
+            front_face,
             cull_mode: Some(wgpu::Face::Back),
             depth: Some((true, wgpu::CompareFunction::Less)),
             samples: key.samples,

@@ -24,15 +24,17 @@ use super::pass::{
 };
 use super::passes;
 use super::pipeline::{
-    DEPTH_FORMAT, FrameUniform, MaterialUniform, PipelineKey, Pipelines, default_shader_dir,
-    sample_count_for,
+    DEPTH_FORMAT, FrameUniform, MaterialUniform, PHONG_PIPELINES, Pipelines, default_shader_dir,
+    phong_variant, sample_count_for,
 };
+use super::pipeline_cache::{PipelineCache, PipelineKey};
+use super::residency::{Ensured, GpuBytes, Residency, Resident};
 use super::resources::{
     AmbientLight, ClearColor, DebugView, DirectionalLight, GpuAssetStats, RetainCpuData,
     ShaderStatus,
 };
 use super::texture::{GpuTexture, UPLOAD_FLUSH_BYTES, submit_and_wait};
-use crate::assets::{Assets, Handle, MeshData, TextureData};
+use crate::assets::{Assets, Handle, MeshData, RestoreCpuData, TextureData};
 use crate::frame::FrameStats;
 use crate::sprite::SpriteBatches;
 use bevy_ecs::world::World;
@@ -83,15 +85,6 @@ struct FrameTargets {
     msaa: Option<wgpu::TextureView>,
 }
 
-/// A GPU copy of an asset: the asset generation it was made from and the last frame it was
-/// drawn.
-#[derive(Debug)]
-struct Resident<T> {
-    generation: u32,
-    last_used: u64,
-    gpu: T,
-}
-
 /// The textures of a texture bind group: (handle index, generation) of the diffuse, specular,
 /// glow and normal maps; `NO_TEXTURE` where the material has none (the white fallback, or the
 /// flat normal).
@@ -108,6 +101,30 @@ struct MaterialSlots {
     capacity: u32,
     stride: u64,
     staging: Vec<u8>,
+}
+
+/// What [`Renderer::recover`] did.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct DeviceRecovery {
+    /// The adapter of the new device.
+    pub adapter: String,
+    /// Meshes that were on the lost device (the world's uploaded again as they are drawn).
+    pub meshes: usize,
+    /// Textures that were on the lost device.
+    pub textures: usize,
+    /// Meshes and textures whose CPU copies were read again from their files.
+    pub restored: usize,
+}
+
+impl std::fmt::Display for DeviceRecovery {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(
+            f,
+            "the GPU device was lost; drawing goes on with a new one on {}: {} meshes and {} \
+             textures are uploaded again ({} meshes and textures read again from their files)",
+            self.adapter, self.meshes, self.textures, self.restored
+        )
+    }
 }
 
 /// What [`Renderer::prepare`] wrote for one frame.
@@ -130,11 +147,13 @@ pub struct Renderer {
     frame_bind_group: wgpu::BindGroup,
     sampler: wgpu::Sampler,
     pipelines: Pipelines,
+    /// Every pass's render pipelines, the Phong ones included.
+    pipeline_cache: PipelineCache,
     /// The frame's passes, in the order they record (see [`passes::standard`]).
     passes: Vec<Box<dyn Pass>>,
     /// `None`: a mesh without triangles (never drawn).
-    meshes: HashMap<Handle<MeshData>, Resident<Option<GpuMesh>>>,
-    textures: HashMap<Handle<TextureData>, Resident<GpuTexture>>,
+    meshes: Residency<MeshData, Option<GpuMesh>>,
+    textures: Residency<TextureData, GpuTexture>,
     /// What a missing map samples: 1×1 white, so the material's colour alone decides.
     white: GpuTexture,
     /// What a missing normal map samples: 1×1 (128, 128, 255), the unperturbed normal.
@@ -146,8 +165,6 @@ pub struct Renderer {
     /// Frames drawn so far (the clock of `Resident::last_used`).
     frame: u64,
     last_sweep: u64,
-    /// Assets found released (no CPU data) with no GPU copy, warned about once each.
-    warned_released: HashSet<(bool, u32, u32)>,
     pending_meshes: Vec<Handle<MeshData>>,
     pending_textures: Vec<Handle<TextureData>>,
     /// Frames left at whose start freed heap pages go back to the system: set after uploads
@@ -256,9 +273,10 @@ impl Renderer {
             frame_bind_group,
             sampler,
             pipelines,
+            pipeline_cache: PipelineCache::default(),
             passes,
-            meshes: HashMap::new(),
-            textures: HashMap::new(),
+            meshes: Residency::new("mesh"),
+            textures: Residency::new("texture"),
             white,
             flat_normal,
             texture_sets: HashMap::new(),
@@ -267,7 +285,6 @@ impl Renderer {
             frame: 0,
             trim_heap: 0,
             last_sweep: 0,
-            warned_released: HashSet::new(),
             pending_meshes: Vec::new(),
             pending_textures: Vec::new(),
             instances: Arc::new(Mutex::new(InstanceBuffer {
@@ -292,11 +309,71 @@ impl Renderer {
         &self.ctx
     }
 
+    /// Goes on after the GPU device was lost (a driver reset, a GPU removed:
+    /// [`GpuContext::is_lost`], [`RenderError::DeviceLost`]): requests a new adapter and device
+    /// from the same instance (`surface`: the window surface it must present to, if any),
+    /// makes every GPU object again on it — the engine's passes anew, a game's passes told by
+    /// [`Pass::device_replaced`], the pipelines rebuilt on first use — and runs
+    /// [`RestoreCpuData`] so that loaders read again from their files the CPU copies released
+    /// after upload (assets made in code kept theirs). Every asset the world still uses is
+    /// then uploaded again by the next frame, from its handle. One line of the log says what
+    /// happened. A caller that drew into a target of the old device (a window surface, an
+    /// [`OffscreenTarget`](super::OffscreenTarget)) configures or makes it again on
+    /// [`Self::context`]; the engine's window loop and capture functions do.
+    pub fn recover(
+        &mut self,
+        world: &mut World,
+        surface: Option<&wgpu::Surface<'_>>,
+    ) -> Result<DeviceRecovery, RenderError> {
+        let ctx = self.ctx.recreate(surface)?;
+        let meshes = self.meshes.iter().filter(|(_, r)| r.gpu.is_some()).count();
+        let textures = self.textures.len();
+        let mut fresh = Renderer::new(&ctx, self.config.clone())?;
+        // A game's passes go back after the pass they followed.
+        let standard: Vec<&'static str> = fresh.pass_labels();
+        let mut after: Option<&'static str> = None;
+        for mut pass in std::mem::take(&mut self.passes) {
+            let label = pass.label();
+            if standard.contains(&label) {
+                after = Some(label);
+                continue;
+            }
+            pass.device_replaced(&ctx)?;
+            let at = after
+                .and_then(|a| fresh.passes.iter().position(|p| p.label() == a))
+                .map_or(0, |i| i + 1);
+            fresh.passes.insert(at, pass);
+            after = Some(label);
+        }
+        *self = fresh;
+        let released = |world: &World| {
+            let meshes = world
+                .get_resource::<Assets<MeshData>>()
+                .map_or(0, |a| a.iter().filter(|(_, m)| m.is_released()).count());
+            let textures = world
+                .get_resource::<Assets<TextureData>>()
+                .map_or(0, |a| a.iter().filter(|(_, t)| t.is_released()).count());
+            meshes + textures
+        };
+        let before = released(world);
+        // No loader registered (no schedule): nothing was released that a file could restore.
+        let _ = world.try_run_schedule(RestoreCpuData);
+        let recovery = DeviceRecovery {
+            adapter: ctx.adapter_name(),
+            meshes,
+            textures,
+            restored: before.saturating_sub(released(world)),
+        };
+        log::warn!("{recovery}");
+        Ok(recovery)
+    }
+
     /// Reloads the shaders from disk now (bind it to F5). On error the last good pipelines
     /// keep drawing and the error shows in [`ShaderStatus`] at the next frame. Returns `true`
     /// when the new shaders are in use.
     pub fn reload_shaders(&mut self) -> bool {
-        self.pipelines.reload(&self.ctx.device)
+        self.pipelines
+            .reload(&self.ctx.device, &mut self.pipeline_cache)
     }
 
     /// The shader errors of the last (re)build, with file, line and column.
@@ -395,14 +472,13 @@ impl Renderer {
     /// What this renderer holds on the GPU for the scene's assets now (also written to the
     /// [`GpuAssetStats`] resource after every frame).
     pub fn gpu_assets(&self) -> GpuAssetStats {
-        let meshes = self.meshes.values().filter_map(|r| r.gpu.as_ref());
         GpuAssetStats {
-            meshes: meshes.clone().count() as u32,
+            meshes: self.meshes.iter().filter(|(_, r)| r.gpu.is_some()).count() as u32,
             textures: self.textures.len() as u32,
             texture_sets: self.texture_sets.len() as u32,
             material_slots: self.material_slots.capacity,
-            mesh_bytes: meshes.map(|m| m.bytes).sum(),
-            texture_bytes: self.textures.values().map(|t| t.gpu.bytes).sum(),
+            mesh_bytes: self.meshes.bytes(),
+            texture_bytes: self.textures.bytes(),
             material_bytes: self.material_slots.buffer.size(),
             skybox_bytes: self
                 .pass::<passes::skybox::SkyboxPass>()
@@ -592,7 +668,8 @@ impl Renderer {
             });
         }
         if !self.config.no_hot_reload {
-            self.pipelines.poll_changes(&self.ctx.device);
+            self.pipelines
+                .poll_changes(&self.ctx.device, &mut self.pipeline_cache);
         }
         self.prepare(world)?;
         let samples = self
@@ -606,13 +683,14 @@ impl Renderer {
             height: target.height,
         };
         self.ensure_targets(target, samples);
-        let keys = [wgpu::FrontFace::Cw, wgpu::FrontFace::Ccw].map(|front_face| PipelineKey {
-            format: target.format,
-            samples,
-            front_face,
+        let keys = [wgpu::FrontFace::Cw, wgpu::FrontFace::Ccw].map(|front_face| {
+            PipelineKey::new(PHONG_PIPELINES, target.format, samples)
+                .with_variant(phong_variant(front_face))
         });
         for key in keys {
-            self.pipelines.get(&self.ctx.device, key);
+            let (pipelines, device) = (&mut self.pipelines, &self.ctx.device);
+            self.pipeline_cache
+                .get_or_build(key, |key| pipelines.build(device, key));
         }
         let camera = world
             .get_resource::<RenderBatches>()
@@ -626,6 +704,8 @@ impl Renderer {
                 camera,
                 target: info,
                 frame_layout: &self.pipelines.layouts().frame,
+                pipelines: &mut self.pipeline_cache,
+                frame: self.frame,
                 uploaded: false,
             };
             pass.prepare(&mut ctx)?;
@@ -650,7 +730,7 @@ impl Renderer {
             for (i, batch) in batches.batches.iter().enumerate() {
                 let Some(Resident {
                     gpu: Some(mesh), ..
-                }) = self.meshes.get(&batch.key.mesh)
+                }) = self.meshes.get(batch.key.mesh)
                 else {
                     continue;
                 };
@@ -662,7 +742,9 @@ impl Renderer {
                 else {
                     continue;
                 };
-                let Some(pipeline) = self.pipelines.cached(keys[usize::from(batch.key.mirrored)])
+                let Some(pipeline) = self
+                    .pipeline_cache
+                    .get(keys[usize::from(batch.key.mirrored)])
                 else {
                     continue;
                 };
@@ -706,9 +788,8 @@ impl Renderer {
         let texture_assets = world.get_resource::<Assets<TextureData>>();
         let textures = &self.textures;
         let resolve = |h: Handle<TextureData>| {
-            let r = textures.get(&h)?;
-            (texture_assets.and_then(|a| a.generation(h)) == Some(r.generation))
-                .then_some(((h.index(), r.generation), &r.gpu.view))
+            let r = textures.current(h, texture_assets)?;
+            Some(((h.index(), r.generation), &r.gpu.view))
         };
         let mut ctx = RecordContext {
             gpu: &self.ctx,
@@ -736,6 +817,7 @@ impl Renderer {
             },
             textures: &resolve,
             white: &self.white.view,
+            pipelines: &self.pipeline_cache,
             frame: self.frame,
         };
         let (mut draw_calls, mut triangles) = (0, 0);
@@ -829,15 +911,11 @@ impl Renderer {
         let frame = self.frame;
         for batch in &batches.batches {
             let h = batch.key.mesh;
-            let generation = mesh_assets.and_then(|a| a.generation(h));
-            match (self.meshes.get_mut(&h), generation) {
-                (Some(r), Some(g)) if r.generation == g => r.last_used = frame,
-                (_, Some(_)) => {
-                    if !self.pending_meshes.contains(&h) {
-                        self.pending_meshes.push(h);
-                    }
-                }
-                (_, None) => {}
+            if let Some(generation) = mesh_assets.and_then(|a| a.generation(h))
+                && !self.meshes.mark_used(h, generation, frame)
+                && !self.pending_meshes.contains(&h)
+            {
+                self.pending_meshes.push(h);
             }
             let m = &batch.material;
             for t in m.textures().into_iter().flatten() {
@@ -854,20 +932,17 @@ impl Renderer {
     /// Marks texture `t` used this frame, or pending when it has no GPU copy of its current
     /// generation.
     fn mark_texture(&mut self, t: Handle<TextureData>, assets: Option<&Assets<TextureData>>) {
-        let generation = assets.and_then(|a| a.generation(t));
-        match (self.textures.get_mut(&t), generation) {
-            (Some(r), Some(g)) if r.generation == g => r.last_used = self.frame,
-            (_, Some(_)) => {
-                if !self.pending_textures.contains(&t) {
-                    self.pending_textures.push(t);
-                }
-            }
-            (_, None) => {}
+        if let Some(generation) = assets.and_then(|a| a.generation(t))
+            && !self.textures.mark_used(t, generation, self.frame)
+            && !self.pending_textures.contains(&t)
+        {
+            self.pending_textures.push(t);
         }
     }
 
-    /// Uploads the pending meshes and textures (dropping the copies of older generations) and
-    /// releases their CPU data unless [`RetainCpuData`] keeps it.
+    /// Uploads the pending meshes and textures (into the copies of older generations where the
+    /// shapes agree, else replacing them) and releases the CPU data of those a file can give
+    /// back, unless [`RetainCpuData`] keeps it.
     fn upload_pending(&mut self, world: &mut World) {
         if self.pending_meshes.is_empty() && self.pending_textures.is_empty() {
             return;
@@ -877,96 +952,48 @@ impl Renderer {
             .cloned()
             .unwrap_or_default();
         let frame = self.frame;
+        let (device, queue) = (&self.ctx.device.clone(), &self.ctx.queue.clone());
         let mut staged: u64 = 0;
+        let mut flush = |bytes: u64| {
+            staged += bytes;
+            if staged >= UPLOAD_FLUSH_BYTES as u64 {
+                submit_and_wait(device, queue);
+                staged = 0;
+            }
+        };
         if let Some(mut assets) = world.get_resource_mut::<Assets<MeshData>>() {
             for h in std::mem::take(&mut self.pending_meshes) {
-                let Some(generation) = assets.generation(h) else {
-                    continue;
-                };
-                let Some(data) = assets.get_mut(h) else {
-                    continue;
-                };
-                if data.is_released() {
-                    if self.warned_released.insert((true, h.index(), generation)) {
-                        log::warn!(
-                            "mesh {} has no CPU data to upload (released by another renderer?); \
-                             list it in RetainCpuData to keep it",
-                            h.index()
-                        );
-                    }
-                    continue;
+                let label = format!("mesh {}", h.index());
+                let ensured =
+                    self.meshes
+                        .ensure(&mut assets, h, frame, retain.keeps_mesh(h), |data, old| {
+                            GpuMesh::update(device, queue, old.flatten(), data, &label)
+                        });
+                if ensured == Ensured::Uploaded {
+                    flush(self.meshes.get(h).map_or(0, |r| r.gpu.gpu_bytes()));
                 }
-                let gpu = GpuMesh::upload(&self.ctx.device, data, &format!("mesh {}", h.index()));
-                if gpu.is_some() && !retain.keeps_mesh(h) {
-                    data.release_cpu_data();
-                }
-                staged += gpu.as_ref().map_or(0, |g| g.bytes);
-                if staged >= UPLOAD_FLUSH_BYTES as u64 {
-                    submit_and_wait(&self.ctx.device, &self.ctx.queue);
-                    staged = 0;
-                }
-                // Replaces (and so frees) the copy of an older generation.
-                self.meshes.insert(
-                    h,
-                    Resident {
-                        generation,
-                        last_used: frame,
-                        gpu,
-                    },
-                );
             }
         }
         if let Some(mut assets) = world.get_resource_mut::<Assets<TextureData>>() {
             for h in std::mem::take(&mut self.pending_textures) {
-                let Some(generation) = assets.generation(h) else {
-                    continue;
-                };
-                let Some(data) = assets.get_mut(h) else {
-                    continue;
-                };
-                if data.is_released() {
-                    if self.warned_released.insert((false, h.index(), generation)) {
-                        log::warn!(
-                            "texture {} has no CPU data to upload (released by another \
-                             renderer?); list it in RetainCpuData to keep it",
-                            h.index()
-                        );
-                    }
-                    continue;
-                }
-                let gpu = GpuTexture::upload(
-                    &self.ctx.device,
-                    &self.ctx.queue,
-                    data,
-                    &format!("texture {}", h.index()),
-                );
-                if !retain.keeps_texture(h) {
-                    data.release_cpu_data();
-                }
-                staged += gpu.bytes;
-                if staged >= UPLOAD_FLUSH_BYTES as u64 {
-                    submit_and_wait(&self.ctx.device, &self.ctx.queue);
-                    staged = 0;
-                }
-                let replaced = self
+                let label = format!("texture {}", h.index());
+                let keep = retain.keeps_texture(h);
+                let ensured = self
                     .textures
-                    .insert(
-                        h,
-                        Resident {
-                            generation,
-                            last_used: frame,
-                            gpu,
-                        },
-                    )
-                    .is_some();
-                if replaced {
-                    // Bind groups of the old generation hold the old texture alive: drop them.
-                    let index = h.index();
-                    self.texture_sets
-                        .retain(|key, _| key.iter().all(|&(i, _)| i != index));
-                    if let Some(sprites) = self.pass_mut::<passes::sprites::SpritePass>() {
-                        sprites.forget_texture(index);
-                    }
+                    .ensure(&mut assets, h, frame, keep, |data, old| {
+                        GpuTexture::update(device, queue, old, data, &label)
+                    });
+                if ensured != Ensured::Uploaded {
+                    continue;
+                }
+                flush(self.textures.get(h).map_or(0, |r| r.gpu.bytes));
+                // Bind groups of the older generation: dropped (a texture that was not
+                // updated in place is kept alive by them).
+                let index = h.index();
+                self.texture_sets
+                    .retain(|key, _| key.iter().all(|&(i, _)| i != index));
+                if let Some(sprites) = self.pass_mut::<passes::sprites::SpritePass>() {
+                    sprites.forget_texture(index);
                 }
             }
         }
@@ -1001,9 +1028,8 @@ impl Renderer {
         let frame = self.frame;
         let resident = |h: Option<Handle<TextureData>>| {
             let h = h?;
-            let r = self.textures.get(&h)?;
             // A texture removed from its Assets, or replaced but not yet uploaded, is not used.
-            (assets.and_then(|a| a.generation(h)) == Some(r.generation)).then_some((h, r))
+            self.textures.current(h, assets).map(|r| (h, r))
         };
         let maps = material.textures().map(resident);
         let key = maps.map(|m| m.map_or(NO_TEXTURE, |(h, r)| (h.index(), r.generation)));
@@ -1079,8 +1105,8 @@ impl Renderer {
     /// anything).
     fn has_undrawn(&self) -> bool {
         let frame = self.frame;
-        self.meshes.values().any(|r| r.last_used != frame)
-            || self.textures.values().any(|r| r.last_used != frame)
+        self.meshes.has_undrawn(frame)
+            || self.textures.has_undrawn(frame)
             || self.texture_sets.values().any(|r| r.last_used != frame)
     }
 
@@ -1107,22 +1133,14 @@ impl Renderer {
         used_textures.extend(sprites.iter(world).filter_map(|s| s.texture));
         let mut emitters = world.query::<&crate::particles::ParticleEmitter>();
         used_textures.extend(emitters.iter(world).filter_map(|e| e.texture));
-        let mesh_assets = world.get_resource::<Assets<MeshData>>();
-        self.meshes.retain(|h, r| {
-            let Some(asset) = mesh_assets.and_then(|a| a.get(*h)) else {
-                return false;
-            };
-            let current = mesh_assets.and_then(|a| a.generation(*h)) == Some(r.generation);
-            current && (used_meshes.contains(h) || asset.is_released())
-        });
-        let texture_assets = world.get_resource::<Assets<TextureData>>();
-        self.textures.retain(|h, r| {
-            let Some(asset) = texture_assets.and_then(|a| a.get(*h)) else {
-                return false;
-            };
-            let current = texture_assets.and_then(|a| a.generation(*h)) == Some(r.generation);
-            current && (used_textures.contains(h) || asset.is_released())
-        });
+        self.meshes
+            .sweep(world.get_resource::<Assets<MeshData>>(), |h| {
+                used_meshes.contains(&h)
+            });
+        self.textures
+            .sweep(world.get_resource::<Assets<TextureData>>(), |h| {
+                used_textures.contains(&h)
+            });
         let frame = self.frame;
         let textures = &self.textures;
         self.texture_sets.retain(|key, r| {
@@ -1145,7 +1163,6 @@ impl Renderer {
                         .any(|(h, t)| h.index() == i && t.generation == g)
             });
         }
-        self.warned_released.clear();
     }
 
     fn ensure_targets(&mut self, target: &RenderTarget<'_>, samples: u32) {

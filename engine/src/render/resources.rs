@@ -189,12 +189,14 @@ impl GpuAssetStats {
 }
 
 /// Which assets keep their CPU copy (vertices and indices, texels) after the renderer uploaded
-/// them. By default nothing is kept: once a mesh or texture is on the GPU its CPU data is
-/// released ([`MeshData::release_cpu_data`](crate::assets::MeshData::release_cpu_data),
+/// them. By default an asset read from a file (one a file can give back after a lost device,
+/// see [`Renderer::recover`](crate::render::Renderer::recover)) does not: once it is on the GPU
+/// its CPU data is released ([`MeshData::release_cpu_data`](crate::assets::MeshData::release_cpu_data),
 /// [`TextureData::release_cpu_data`](crate::assets::TextureData::release_cpu_data)); bounds,
 /// submesh ranges and sizes stay, so culling, batching and scene code keep working. Code that
 /// reads vertices or texels after the first frame (tools, picking on triangles, CPU effects)
-/// lists the assets here, or sets `all`.
+/// lists the assets here, or sets `all`. Assets made in code always keep theirs: nothing could
+/// read them again.
 ///
 /// Written by game code (usually at start-up); read by the renderer when it uploads.
 #[derive(Resource, Debug, Clone, Default, PartialEq, Eq)]

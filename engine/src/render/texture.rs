@@ -144,6 +144,19 @@ impl GpuTexture {
         data: &TextureData,
         label: &str,
     ) -> Self {
+        Self::update(device, queue, None, data, label)
+    }
+
+    /// Uploads `data` like [`Self::upload`], into `old`'s texture when it has the same size,
+    /// format and number of mip levels (a reload of the same shape: the texture, its view and
+    /// every bind group holding them stay valid), else into a new one.
+    pub fn update(
+        device: &wgpu::Device,
+        queue: &wgpu::Queue,
+        old: Option<Self>,
+        data: &TextureData,
+        label: &str,
+    ) -> Self {
         let max = device.limits().max_texture_dimension_2d;
         let mips: Vec<_> = data
             .mips
@@ -171,30 +184,42 @@ impl GpuTexture {
             }
             count += 1;
         }
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(label),
-            size: wgpu::Extent3d {
-                width: first.width,
-                height: first.height,
-                depth_or_array_layers: 1,
-            },
-            mip_level_count: count as u32,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
+        let size = wgpu::Extent3d {
+            width: first.width,
+            height: first.height,
+            depth_or_array_layers: 1,
+        };
+        let reusable = old.filter(|old| {
+            old.texture.size() == size
+                && old.texture.format() == format
+                && old.texture.mip_level_count() == count as u32
         });
+        let (texture, view) = match reusable {
+            Some(old) => (old.texture, old.view),
+            None => {
+                let texture = device.create_texture(&wgpu::TextureDescriptor {
+                    label: Some(label),
+                    size,
+                    mip_level_count: count as u32,
+                    sample_count: 1,
+                    dimension: wgpu::TextureDimension::D2,
+                    format,
+                    usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+                    view_formats: &[],
+                });
+                let view = texture.create_view(&wgpu::TextureViewDescriptor {
+                    label: Some(label),
+                    ..Default::default()
+                });
+                (texture, view)
+            }
+        };
         // Written in bands of at most `UPLOAD_FLUSH_BYTES` (see `BandedUpload`): a large
         // texture never has its whole size in staging buffers at once.
         let mut upload = BandedUpload::new(device, queue);
         for (level, mip) in mips.iter().take(count).enumerate() {
             upload.write(&texture, level as u32, 0, &mip.data);
         }
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some(label),
-            ..Default::default()
-        });
         let bytes = mips.iter().take(count).map(|m| m.data.len() as u64).sum();
         Self {
             texture,
@@ -218,6 +243,12 @@ impl GpuTexture {
             ColorSpace::Linear
         };
         Self::upload(device, queue, &data, label)
+    }
+}
+
+impl super::residency::GpuBytes for GpuTexture {
+    fn gpu_bytes(&self) -> u64 {
+        self.bytes
     }
 }
 

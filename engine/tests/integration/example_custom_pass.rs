@@ -68,7 +68,7 @@ fn the_pass_list_takes_a_pass_where_it_is_told_and_refuses_mistakes() {
         ["world", "terrain", "skybox", "sprites", "cockpit", "hud"],
         "the engine's frame, in order"
     );
-    let nowhere = renderer.insert_pass_after("bloom", Vignette::default());
+    let nowhere = renderer.insert_pass_after("bloom", Vignette);
     let Err(e @ RenderError::UnknownPass { .. }) = nowhere else {
         panic!("an unknown place is refused: {nowhere:?}");
     };
@@ -77,7 +77,7 @@ fn the_pass_list_takes_a_pass_where_it_is_told_and_refuses_mistakes() {
         "the error names the label asked for and the passes there are: {e}"
     );
     renderer
-        .insert_pass_after(passes::COCKPIT, Vignette::default())
+        .insert_pass_after(passes::COCKPIT, Vignette)
         .unwrap();
     assert_eq!(
         renderer.pass_labels(),
@@ -86,7 +86,7 @@ fn the_pass_list_takes_a_pass_where_it_is_told_and_refuses_mistakes() {
         ]
     );
     assert!(renderer.pass::<Vignette>().is_some(), "found by its type");
-    let twice = renderer.insert_pass_after(passes::WORLD, Vignette::default());
+    let twice = renderer.insert_pass_after(passes::WORLD, Vignette);
     assert!(
         matches!(twice, Err(RenderError::DuplicatePass { label: "vignette" })),
         "{twice:?}"

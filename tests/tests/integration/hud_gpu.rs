@@ -289,7 +289,7 @@ fn the_hud_vertex_buffer_stays_put_over_thousands_of_frames_of_changing_text() -
         },
     )?;
     let (w, h) = (64, 48);
-    let target = OffscreenTarget::new(&r, w, h)?;
+    let mut target = OffscreenTarget::new(&r, w, h)?;
     let mut app = app();
     app.add_plugins(HudPlugin);
     let mut most = 0usize;

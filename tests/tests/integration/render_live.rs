@@ -1,11 +1,14 @@
 //! GPU tests of live assets: animated materials allocate nothing per frame, replaced meshes and
-//! textures show the next frame in place, unused and removed assets are freed, CPU copies are
-//! released after upload unless kept.
+//! textures show the next frame in place, unused and removed assets are freed, CPU copies of
+//! assets read from files are released after upload unless kept.
 //!
 //! Without an adapter each test prints one skip line and passes, unless `ENGINE_REQUIRE_GPU=1`.
 use anyhow::{Context as _, Result};
 use engine::app::App;
-use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
+use engine::assets::{
+    Assets, ColorSpace, IMPORTER_VERSION, MeshData, SourceStamp, T3dFile, TextureData, TextureRole,
+    read_t3d, write_t3d,
+};
 use engine::render::{
     AmbientLight, DirectionalLight, GpuAssetStats, GpuContext, Material, Mesh, MeshLod, MeshLods,
     OffscreenTarget, Renderer, RendererConfig, RetainCpuData, capture_app_frame,
@@ -87,7 +90,7 @@ fn hundred_animated_materials_keep_gpu_counts_bounded_for_1000_frames() -> Resul
         width: W,
         height: H,
     });
-    let target = OffscreenTarget::new(&r, W, H)?;
+    let mut target = OffscreenTarget::new(&r, W, H)?;
     let mut settled: Option<GpuAssetStats> = None;
     for frame in 0..1000u32 {
         animate(&mut app, frame);
@@ -309,14 +312,65 @@ fn unused_and_removed_assets_are_freed() -> Result<()> {
     Ok(())
 }
 
+/// [`red_quad_scene`] with its mesh and texture read from files in `dir` (a `.t3d` and a
+/// PNG), as a scene loads them: the renderer may drop their CPU copies, a file gives them back.
+fn red_quad_from_files(
+    dir: &std::path::Path,
+) -> Result<(
+    App,
+    engine::assets::Handle<MeshData>,
+    engine::assets::Handle<TextureData>,
+)> {
+    let (mut app, mesh, texture) = red_quad_scene();
+    let mesh_path = dir.join("quad.t3d");
+    write_t3d(
+        &mesh_path,
+        &T3dFile {
+            mesh: quad(),
+            source_hash: 0,
+            importer_version: IMPORTER_VERSION,
+            source_stamp: SourceStamp::UNKNOWN,
+            material_libraries: Vec::new(),
+            warnings: Vec::new(),
+        },
+    )?;
+    let png = dir.join("red.png");
+    image::RgbaImage::from_pixel(1, 1, image::Rgba([255, 0, 0, 255])).save(&png)?;
+    let world = app.world_mut();
+    let from_file = world
+        .resource_mut::<Assets<MeshData>>()
+        .add_from_file(read_t3d(&mesh_path)?.mesh, &mesh_path);
+    let (red, error) =
+        world
+            .resource_mut::<Assets<TextureData>>()
+            .load_texture(&png, TextureRole::Glow, 4096);
+    anyhow::ensure!(error.is_none(), "{error:?}");
+    for (mut m, mut material) in world.query::<(&mut Mesh, &mut Material)>().iter_mut(world) {
+        m.mesh = from_file;
+        material.glow = Some(red);
+    }
+    world.resource_mut::<Assets<MeshData>>().remove(mesh);
+    world.resource_mut::<Assets<TextureData>>().remove(texture);
+    Ok((app, from_file, red))
+}
+
 #[test]
-fn cpu_copies_are_released_after_upload_unless_kept() -> Result<()> {
+fn cpu_copies_of_file_assets_are_released_after_upload_unless_kept() -> Result<()> {
     let Some(ctx) = gpu("release_cpu_data") else {
         return Ok(());
     };
     let mut r = renderer(&ctx);
-    let (mut app, mesh, texture) = red_quad_scene();
+    let dir = tempfile::tempdir()?;
+    let (mut app, mesh, texture) = red_quad_from_files(dir.path())?;
+    // Listed in RetainCpuData: kept although its file could give it back.
+    let kept_path = dir.path().join("kept.t3d");
+    std::fs::copy(dir.path().join("quad.t3d"), &kept_path)?;
     let kept = app
+        .world_mut()
+        .resource_mut::<Assets<MeshData>>()
+        .add_from_file(cube(), &kept_path);
+    // Made in code: nothing could read it again, so it is kept.
+    let made = app
         .world_mut()
         .resource_mut::<Assets<MeshData>>()
         .add(cube());
@@ -325,6 +379,8 @@ fn cpu_copies_are_released_after_upload_unless_kept() -> Result<()> {
     app.insert_resource(retain);
     app.world_mut()
         .spawn((Mesh::new(kept), Transform::from_xyz(0.0, 0.0, 3.0)));
+    app.world_mut()
+        .spawn((Mesh::new(made), Transform::from_xyz(0.0, 0.0, 4.0)));
     let first = capture_app_frame(&mut r, &mut app, W, H)?;
     let meshes = app.world().resource::<Assets<MeshData>>();
     let released = meshes.get(mesh).context("mesh")?;
@@ -334,6 +390,10 @@ fn cpu_copies_are_released_after_upload_unless_kept() -> Result<()> {
     assert!(
         !meshes.get(kept).context("kept")?.is_released(),
         "a mesh listed in RetainCpuData keeps its data"
+    );
+    assert!(
+        !meshes.get(made).context("made")?.is_released(),
+        "a mesh made in code keeps its data"
     );
     let textures = app.world().resource::<Assets<TextureData>>();
     let t = textures.get(texture).context("texture")?;

@@ -21,7 +21,7 @@ fn animating_100_materials_for_3000_frames_holds_memory_flat() -> Result<()> {
         return Ok(());
     }
     let (w, h) = (64, 48);
-    let (mut renderer, target, mut app) = memory_test_setup(&ctx, w, h)?;
+    let (mut renderer, mut target, mut app) = memory_test_setup(&ctx, w, h)?;
     let world = app.world_mut();
     let mesh = world.resource_mut::<Assets<MeshData>>().add(cube());
     let texture = world

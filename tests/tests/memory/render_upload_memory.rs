@@ -1,5 +1,6 @@
-//! Uploading a scene's worth of textures, then a terrain, in one frame each costs about their GPU bytes in resident
-//! memory, not twice that: the CPU copies are released, and the staging buffers of the uploads
+//! Uploading a scene's worth of textures, then a terrain, all read from files as a scene reads
+//! them, in one frame each costs about their GPU bytes in resident memory, not twice that: the
+//! CPU copies are released (a file can give them back), and the staging buffers of the uploads
 //! do not stay resident between the textures in the driver's memory blocks (on lavapipe, GPU
 //! memory is process memory, so both show in `VmRSS`; on a real GPU the growth is smaller
 //! still). Its own test binary, so no other test allocates in the same process while it
@@ -7,7 +8,7 @@
 //!
 //! Without an adapter it prints one skip line and passes, unless `ENGINE_REQUIRE_GPU=1`.
 use anyhow::{Context as _, Result};
-use engine::assets::{Assets, ColorSpace, MeshData, TextureData};
+use engine::assets::{Assets, ColorSpace, MeshData, TextureData, TextureRole};
 use engine::render::{GpuAssetStats, Material, Mesh};
 use engine::terrain::{Terrain, TerrainData};
 use engine::transform::Transform;
@@ -39,7 +40,7 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
         return Ok(());
     }
     let (w, h) = (64, 48);
-    let (mut renderer, target, mut app) = memory_test_setup(&ctx, w, h)?;
+    let (mut renderer, mut target, mut app) = memory_test_setup(&ctx, w, h)?;
     let mesh = app
         .world_mut()
         .resource_mut::<Assets<MeshData>>()
@@ -53,17 +54,29 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
         target.render_and_wait(&mut renderer, app.world_mut())?;
     }
     let before_gpu = renderer.gpu_assets().texture_bytes;
-    let start = resident_bytes().context("/proc/self/statm")?;
 
     // Twelve textures of 1024×1024 (5.6 MB each with mips), all drawn, so all are uploaded in
-    // the same frame, as a scene's are.
+    // the same frame, as a scene's are. Written as PNG files before the measurement starts.
     let count = 12;
-    for i in 0..count {
-        let texture = noise_texture(1024, i + 1)?;
-        let handle = app
+    let dir = tempfile::tempdir()?;
+    let files: Vec<_> = (0..count)
+        .map(|i| -> Result<std::path::PathBuf> {
+            let path = dir.path().join(format!("noise-{i}.png"));
+            let texture = noise_texture(1024, i + 1)?;
+            let mip = texture.mips.first().context("mip 0")?;
+            image::RgbaImage::from_raw(mip.width, mip.height, mip.data.clone())
+                .context("noise image")?
+                .save(&path)?;
+            Ok(path)
+        })
+        .collect::<Result<_>>()?;
+    let start = resident_bytes().context("/proc/self/statm")?;
+    for (i, file) in files.iter().enumerate() {
+        let (handle, error) = app
             .world_mut()
             .resource_mut::<Assets<TextureData>>()
-            .add(texture);
+            .load_texture(file, TextureRole::Diffuse, 4096);
+        anyhow::ensure!(error.is_none(), "{error:?}");
         let x = (i % 4) as f32 - 1.5;
         let y = (i / 4) as f32 - 1.0;
         app.world_mut().spawn((
@@ -109,9 +122,9 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
         gpu_bytes as f64 / 1e6
     );
 
-    // A terrain: 1025² heights and two 2048² maps (49 MB on the GPU), uploaded in one frame,
-    // costs about its GPU bytes too. A small terrain is drawn
-    // first, so the terrain pipeline exists before the measurement starts.
+    // The project's terrain file: 1025² heights and two 1024² maps (15 MB on the GPU),
+    // uploaded in one frame, costs about its GPU bytes too. A small terrain (made in code) is
+    // drawn first, so the terrain pipeline exists before the measurement starts.
     let field = |side: u32| {
         TerrainData::from_fn(side, 4096.0, 600.0, |x, z| {
             (0.5 + 0.25 * (x * 0.01).sin() * (z * 0.013).cos()).clamp(0.0, 1.0)
@@ -133,9 +146,10 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
     // Measured from before the terrain is made: its CPU heights stay (the height query reads
     // them), its maps' CPU texels are released after upload.
     let start = resident_bytes().context("/proc/self/statm")?;
-    let mut terrain = field(1025).context("1025² field")?;
-    terrain.color = Some(noise_texture(2048, 100)?);
-    terrain.normal = Some(noise_texture(2048, 101)?);
+    let file =
+        std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("../assets/terrain/terrain.ron");
+    let terrain = TerrainData::load(&file)?;
+    let side = u64::from(terrain.side);
     app.world_mut()
         .resource_mut::<Assets<TerrainData>>()
         .replace(handle, terrain);
@@ -145,8 +159,8 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
     }
     let end = resident_bytes().context("/proc/self/statm")?;
     let terrain_bytes = renderer.gpu_assets().terrain_bytes;
-    // The heights stay on the CPU for the height query: 1025² f32.
-    let heights = 1025u64 * 1025 * 4;
+    // The heights stay on the CPU for the height query: side² f32.
+    let heights = side * side * 4;
     let growth = end.saturating_sub(start);
     let ratio = growth.saturating_sub(heights) as f64 / terrain_bytes as f64;
     println!(
@@ -157,7 +171,7 @@ fn uploading_textures_costs_about_their_gpu_bytes_in_resident_memory() -> Result
         heights as f64 / 1e6
     );
     assert!(
-        terrain_bytes > 48_000_000,
+        terrain_bytes > 15_000_000,
         "the terrain is on the GPU: {terrain_bytes} bytes"
     );
     // Staged in one go, the maps' staging memory stays resident beside them: about 2x.

@@ -21,7 +21,7 @@ fn sprites_changing_every_frame_keep_gpu_resources_and_memory_flat() -> Result<(
         println!("SKIP sprite_memory_flat: no /proc/self/statm on this system");
         return Ok(());
     }
-    let (mut renderer, target, mut app) = memory_test_setup(&ctx, 64, 48)?;
+    let (mut renderer, mut target, mut app) = memory_test_setup(&ctx, 64, 48)?;
     app.insert_resource(Time::fixed(Duration::from_secs_f64(1.0 / 60.0)));
     camera_at(&mut app, Vec3::ZERO, Vec3::Z);
     let textures: Vec<_> = {
@@ -44,7 +44,7 @@ fn sprites_changing_every_frame_keep_gpu_resources_and_memory_flat() -> Result<(
         },
         Transform::from_xyz(0.0, 0.0, 8.0),
     ));
-    let frame = |renderer: &mut Renderer, app: &mut App, n: u32| -> Result<()> {
+    let mut frame = |renderer: &mut Renderer, app: &mut App, n: u32| -> Result<()> {
         // A different number of sprites, with other textures, colours and places, every frame.
         let world = app.world_mut();
         let old: Vec<_> = world

@@ -20,14 +20,14 @@ fn terrain_memory_stays_flat_while_the_camera_moves() -> Result<()> {
         println!("SKIP terrain_memory_stays_flat_while_the_camera_moves: no /proc");
         return Ok(());
     };
-    let (mut renderer, target, mut app) = memory_test_setup(&ctx, 128, 64)?;
+    let (mut renderer, mut target, mut app) = memory_test_setup(&ctx, 128, 64)?;
     add_terrain(&mut app, coloured_hills(513, 2048.0));
     let cam = camera(
         &mut app,
         Vec3::new(0.0, 200.0, 0.0),
         Vec3::new(1.0, -0.3, 0.0),
     );
-    let frame = |app: &mut App, renderer: &mut Renderer, i: u32| -> Result<()> {
+    let mut frame = |app: &mut App, renderer: &mut Renderer, i: u32| -> Result<()> {
         let t = i as f32 * 0.05;
         if let Some(mut tr) = app.world_mut().get_mut::<Transform>(cam) {
             tr.translation = Vec3::new(

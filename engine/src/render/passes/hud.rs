@@ -2,8 +2,8 @@
 //! resolved single-sample target (colour loaded, no depth), alpha-blended. Drawn after the
 //! cockpit pass, so the HUD covers the world and the cockpit.
 //!
-//! Owns its pipeline (one per target format, built on first use from the embedded
-//! `shaders/hud.wgsl`), the target-size uniform and a grow-only vertex buffer. An empty HUD
+//! Owns its shader (the embedded `shaders/hud.wgsl`; its pipelines, one per target format, are
+//! built on first use in the renderer's [`PipelineCache`]), the target-size uniform and a grow-only vertex buffer. An empty HUD
 //! records nothing: no pass, no buffer bound.
 use crate::hud::{Hud, HudVertex};
 use crate::render::context::GpuContext;
@@ -13,7 +13,7 @@ use crate::render::pass::{Pass, PassStats, PrepareContext, RecordContext};
 use crate::render::pipeline::{
     HUD_SHADER, PipelineSpec, create_module, create_render_pipeline_checked,
 };
-use std::collections::HashMap;
+use crate::render::pipeline_cache::{PipelineCache, PipelineKey};
 
 /// Bind group 0 of the HUD shader. Same field order as `HudFrame` in `shaders/hud.wgsl`.
 #[repr(C)]
@@ -32,7 +32,7 @@ pub const HUD_VERTEX_ATTRIBUTES: [wgpu::VertexAttribute; 2] =
 /// Fewest vertices the vertex buffer is made for (it grows in powers of two).
 const MIN_VERTEX_CAPACITY: u64 = 1024;
 
-/// The HUD's GPU side: shader, pipelines, uniform and vertex buffer. Lives in the renderer.
+/// The HUD's GPU side: shader, layout, uniform and vertex buffer. Lives in the renderer.
 #[derive(Debug)]
 pub struct HudPass {
     /// `None` when the embedded shader failed to compile (logged once; the HUD is not drawn).
@@ -40,8 +40,6 @@ pub struct HudPass {
     layout: wgpu::PipelineLayout,
     uniform: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    /// Per target format; `None` where building failed (logged once, not retried).
-    pipelines: HashMap<wgpu::TextureFormat, Option<wgpu::RenderPipeline>>,
     vertices: GrowBuffer<HudVertex>,
     /// Vertices written by the last `update` (0: nothing to draw).
     count: u64,
@@ -95,7 +93,6 @@ impl HudPass {
             layout,
             uniform,
             bind_group,
-            pipelines: HashMap::new(),
             vertices: GrowBuffer::new(
                 "hud vertex buffer",
                 wgpu::BufferUsages::VERTEX,
@@ -112,10 +109,12 @@ impl HudPass {
 
     /// Writes `hud`'s vertices and the target size (queued on the context's queue, so they
     /// reach the GPU with the caller's next submit) for [`Pass::record`] to draw into a
-    /// `format` target of `size` (width and height in pixels). An empty HUD draws nothing.
+    /// `format` target of `size` (width and height in pixels), building the pipeline for
+    /// `format` in `pipelines` on first use. An empty HUD draws nothing.
     pub fn update(
         &mut self,
         ctx: &GpuContext,
+        pipelines: &mut PipelineCache,
         format: wgpu::TextureFormat,
         size: [u32; 2],
         hud: Option<&Hud>,
@@ -135,7 +134,7 @@ impl HudPass {
                 vertices.len()
             );
         }
-        if count == 0 || !self.ensure_pipeline(device, format) {
+        if count == 0 || !self.ensure_pipeline(device, pipelines, format) {
             return;
         }
         if self
@@ -154,19 +153,19 @@ impl HudPass {
     }
 
     /// Builds the pipeline for `format` on first use; `false` if that failed (now or before).
-    fn ensure_pipeline(&mut self, device: &wgpu::Device, format: wgpu::TextureFormat) -> bool {
+    fn ensure_pipeline(
+        &self,
+        device: &wgpu::Device,
+        pipelines: &mut PipelineCache,
+        format: wgpu::TextureFormat,
+    ) -> bool {
         let Some(module) = self.module.as_ref() else {
             return false;
         };
-        let layout = &self.layout;
-        self.pipelines
-            .entry(format)
-            .or_insert_with(|| match build_pipeline(device, layout, module, format) {
-                Ok(p) => Some(p),
-                Err(e) => {
-                    log::error!("{e}; the HUD is not drawn into {format:?} targets");
-                    None
-                }
+        pipelines
+            .get_or_build(pipeline_key(format), |_| {
+                build_pipeline(device, &self.layout, module, format)
+                    .map_err(|e| format!("{e}; the HUD is not drawn into {format:?} targets"))
             })
             .is_some()
     }
@@ -181,6 +180,7 @@ impl Pass for HudPass {
         let size = [ctx.target.width, ctx.target.height];
         self.update(
             ctx.gpu,
+            ctx.pipelines,
             ctx.target.format,
             size,
             ctx.world.get_resource::<Hud>(),
@@ -192,11 +192,11 @@ impl Pass for HudPass {
         let Some(buffer) = self.vertices.buffer() else {
             return PassStats::default();
         };
-        let pipeline = self
+        let pipeline = ctx
             .pipelines
-            .get(&ctx.target.format)
+            .get(pipeline_key(ctx.target.format))
             .filter(|_| self.count > 0);
-        let Some(Some(pipeline)) = pipeline else {
+        let Some(pipeline) = pipeline else {
             return PassStats::default();
         };
         let mut pass = ctx.encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
@@ -241,6 +241,11 @@ pub const HUD_BLEND: wgpu::BlendState = wgpu::BlendState {
         operation: wgpu::BlendOperation::Add,
     },
 };
+
+/// The HUD pipeline's key: single-sampled, into the output's format.
+fn pipeline_key(format: wgpu::TextureFormat) -> PipelineKey {
+    PipelineKey::new(super::HUD, format, 1)
+}
 
 fn build_pipeline(
     device: &wgpu::Device,

@@ -21,9 +21,10 @@ use super::super::texture::BandedUpload;
 use crate::assets::{Assets, CubemapData, Handle};
 use crate::camera::CameraView;
 use crate::render::pipeline::{PipelineSpec, create_render_pipeline_checked};
+use crate::render::pipeline_cache::{PipelineCache, PipelineKey};
+use crate::render::residency::{Ensured, GpuBytes, Residency};
 use bevy_ecs::world::World;
 use glam::{Mat3, Mat4};
-use std::collections::{HashMap, HashSet};
 
 /// The skybox shader, embedded.
 pub const SKYBOX_WGSL: &str = include_str!("../../../../shaders/skybox.wgsl");
@@ -81,14 +82,17 @@ impl Pass for SkyboxPass {
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) -> Result<(), RenderError> {
         let (format, samples) = (ctx.target.format, ctx.target.samples);
-        if self.update(ctx.gpu, ctx.world, ctx.camera.as_ref(), format, samples) {
+        let key = PipelineKey::new(super::SKYBOX, format, samples);
+        let (camera, frame) = (ctx.camera.as_ref(), ctx.frame);
+        if self.update(ctx.gpu, ctx.world, camera, ctx.pipelines, key, frame) {
             ctx.note_upload();
         }
         Ok(())
     }
 
     fn record(&mut self, ctx: &mut RecordContext<'_>) -> PassStats {
-        let Some(sky) = self.draw_item(ctx.target.format, ctx.target.samples) else {
+        let key = PipelineKey::new(super::SKYBOX, ctx.target.format, ctx.target.samples);
+        let Some(sky) = self.draw_item(ctx.pipelines, key) else {
             return PassStats::default();
         };
         let mut pass = super::load_pass(
@@ -107,30 +111,33 @@ impl Pass for SkyboxPass {
 
 /// The uploaded cubemap of the current [`Skybox`].
 #[derive(Debug)]
-struct ResidentCubemap {
-    handle: Handle<CubemapData>,
-    generation: u32,
+pub(crate) struct ResidentCubemap {
     bind_group: wgpu::BindGroup,
-    /// Kept for its size and label; the bind group's view holds it alive too.
-    _texture: wgpu::Texture,
+    /// Written in place by a reload of the same size; the bind group's view holds it too.
+    texture: wgpu::Texture,
     bytes: u64,
 }
 
-/// The skybox's GPU state, owned by the renderer: pipelines per (format, samples), the
-/// uniform, the sampler and the current cubemap's GPU copy.
+impl GpuBytes for ResidentCubemap {
+    fn gpu_bytes(&self) -> u64 {
+        self.bytes
+    }
+}
+
+/// The skybox's GPU state, owned by the renderer: its shader and layouts (its pipelines are in
+/// the renderer's [`PipelineCache`]), the uniform, the sampler and the current cubemap's GPU
+/// copy.
 #[derive(Debug)]
 pub struct SkyboxPass {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: HashMap<(wgpu::TextureFormat, u32), wgpu::RenderPipeline>,
-    failed: HashSet<(wgpu::TextureFormat, u32)>,
     uniform: wgpu::Buffer,
     sampler: wgpu::Sampler,
-    resident: Option<ResidentCubemap>,
-    /// Whether this frame draws the sky (a camera, a skybox and its GPU copy).
-    active: bool,
-    warned_released: Option<(Handle<CubemapData>, u32)>,
+    /// The current sky's cubemap (at most one is kept); `None` where its upload failed.
+    cubemaps: Residency<CubemapData, Option<ResidentCubemap>>,
+    /// The cubemap this frame draws (a camera, a skybox and its GPU copy), if any.
+    drawn: Option<Handle<CubemapData>>,
 }
 
 impl SkyboxPass {
@@ -194,236 +201,222 @@ impl SkyboxPass {
             module,
             layout,
             pipeline_layout,
-            pipelines: HashMap::new(),
-            failed: HashSet::new(),
             uniform,
             sampler,
-            resident: None,
-            active: false,
-            warned_released: None,
+            cubemaps: Residency::new("skybox cubemap"),
+            drawn: None,
         })
     }
 
     /// Bytes of the resident cubemap (0 without one).
     pub fn resident_bytes(&self) -> u64 {
-        self.resident.as_ref().map_or(0, |r| r.bytes)
+        self.cubemaps.bytes()
     }
 
     /// Prepares this frame's sky: follows the [`Skybox`] resource (uploading its cubemap when
-    /// the handle or generation changed, dropping the old copy; dropping it when the resource
-    /// is gone), builds the pipeline for `format`/`samples` on first use and writes the
-    /// uniform for `camera`. Reads [`Skybox`] and [`Assets<CubemapData>`]; releases the CPU
-    /// texels of what it uploads. Returns whether it uploaded a cubemap.
+    /// the handle or generation changed — into the old copy when the size is the same — and
+    /// dropping copies of other cubemaps; dropping it when the resource is gone), builds the
+    /// pipeline for `key` (the target's format and samples) in `pipelines` on first use and
+    /// writes the uniform for `camera`. Reads [`Skybox`] and [`Assets<CubemapData>`];
+    /// releases the CPU texels of what it uploads when its face files can give them back.
+    /// Returns whether it uploaded a cubemap.
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         ctx: &GpuContext,
         world: &mut World,
         camera: Option<&CameraView>,
-        format: wgpu::TextureFormat,
-        samples: u32,
+        pipelines: &mut PipelineCache,
+        key: PipelineKey,
+        frame: u64,
     ) -> bool {
-        self.active = false;
-        let Some(sky) = world.get_resource::<Skybox>().copied() else {
-            self.resident = None;
+        self.drawn = None;
+        let sky = world.get_resource::<Skybox>().copied();
+        let Some((sky, mut assets)) = sky.zip(world.get_resource_mut::<Assets<CubemapData>>())
+        else {
+            self.cubemaps.clear();
             return false;
         };
-        let generation = world
-            .get_resource::<Assets<CubemapData>>()
-            .and_then(|a| a.generation(sky.cubemap));
-        let Some(generation) = generation else {
-            // The cubemap left its store: nothing to draw, nothing to keep.
-            self.resident = None;
-            return false;
-        };
-        let current = self
-            .resident
-            .as_ref()
-            .is_some_and(|r| r.handle == sky.cubemap && r.generation == generation);
-        if !current {
-            self.upload(ctx, world, sky.cubemap, generation);
-        }
-        let uploaded = !current && self.resident.is_some();
+        // Only the current sky's cubemap is kept: a new sky frees the old one first.
+        self.cubemaps.retain(|h, _| h == sky.cubemap);
+        let (layout, uniform, sampler) = (&self.layout, &self.uniform, &self.sampler);
+        let ensured = self
+            .cubemaps
+            .ensure(&mut assets, sky.cubemap, frame, false, |cube, old| {
+                upload_cube(
+                    ctx,
+                    (layout, uniform, sampler),
+                    cube,
+                    sky.cubemap,
+                    old.flatten(),
+                )
+            });
+        let resident = self
+            .cubemaps
+            .get(sky.cubemap)
+            .is_some_and(|r| r.gpu.is_some() && ensured != Ensured::Unavailable);
+        let uploaded = ensured == Ensured::Uploaded && resident;
         let Some(camera) = camera else {
             return uploaded;
         };
-        if self.resident.is_none() || self.pipeline(&ctx.device, format, samples).is_none() {
+        let (device, layout, module) = (&ctx.device, &self.pipeline_layout, &self.module);
+        let built = pipelines.get_or_build(key, |key| build_pipeline(device, layout, module, key));
+        if !resident || built.is_none() {
             return uploaded;
         }
         let uniform = SkyUniform::from_view(camera);
         ctx.queue
             .write_buffer(&self.uniform, 0, bytemuck::bytes_of(&uniform));
-        self.active = true;
+        self.drawn = Some(sky.cubemap);
         uploaded
     }
 
-    /// The draw for this frame, when [`Self::update`] found a sky to draw.
-    pub fn draw_item(&self, format: wgpu::TextureFormat, samples: u32) -> Option<SkyboxDraw<'_>> {
-        if !self.active {
-            return None;
-        }
+    /// The draw for this frame, with `key`'s pipeline from `pipelines`, when [`Self::update`]
+    /// found a sky to draw.
+    pub fn draw_item<'a>(
+        &'a self,
+        pipelines: &'a PipelineCache,
+        key: PipelineKey,
+    ) -> Option<SkyboxDraw<'a>> {
+        let resident = self.cubemaps.get(self.drawn?)?.gpu.as_ref()?;
         Some(SkyboxDraw {
-            pipeline: self.pipelines.get(&(format, samples))?,
-            bind_group: &self.resident.as_ref()?.bind_group,
+            pipeline: pipelines.get(key)?,
+            bind_group: &resident.bind_group,
         })
     }
+}
 
-    fn upload(
-        &mut self,
-        ctx: &GpuContext,
-        world: &mut World,
-        handle: Handle<CubemapData>,
-        generation: u32,
-    ) {
-        // The old copy goes first, whatever happens to the new one.
-        self.resident = None;
-        let Some(mut assets) = world.get_resource_mut::<Assets<CubemapData>>() else {
-            return;
-        };
-        let Some(cube) = assets.get_mut(handle) else {
-            return;
-        };
-        if cube.is_released() {
-            if self.warned_released != Some((handle, generation)) {
-                self.warned_released = Some((handle, generation));
-                log::warn!(
-                    "skybox cubemap {} has no CPU data to upload (released by another renderer?)",
-                    handle.index()
-                );
-            }
-            return;
-        }
-        self.resident = self.upload_cube(ctx, cube, handle, generation);
-        cube.release_cpu_data();
+/// Uploads `cube` (every mip level all six faces have at the expected size) with its bind
+/// group, into `old`'s texture when it has the same size and levels; `None` (logged) when the
+/// device cannot hold it or no level is usable.
+fn upload_cube(
+    ctx: &GpuContext,
+    (layout, uniform, sampler): (&wgpu::BindGroupLayout, &wgpu::Buffer, &wgpu::Sampler),
+    cube: &CubemapData,
+    handle: Handle<CubemapData>,
+    old: Option<ResidentCubemap>,
+) -> Option<ResidentCubemap> {
+    let device = &ctx.device;
+    let max = device.limits().max_texture_dimension_2d;
+    let size = cube.size;
+    if size == 0 || size > max {
+        log::error!("skybox cubemap {size}x{size} exceeds the device limit {max}");
+        return None;
     }
-
-    fn upload_cube(
-        &self,
-        ctx: &GpuContext,
-        cube: &CubemapData,
-        handle: Handle<CubemapData>,
-        generation: u32,
-    ) -> Option<ResidentCubemap> {
-        let device = &ctx.device;
-        let max = device.limits().max_texture_dimension_2d;
-        let size = cube.size;
-        if size == 0 || size > max {
-            log::error!("skybox cubemap {size}x{size} exceeds the device limit {max}");
-            return None;
-        }
-        // Mip levels every face has at the expected size.
-        let mut levels = 0usize;
-        loop {
-            let (w, expected_len) = {
-                let w = (size >> levels).max(1);
-                (w, w as usize * w as usize * 4)
-            };
-            let complete = cube.faces.iter().all(|f| {
-                f.mips
-                    .get(levels)
-                    .is_some_and(|m| m.width == w && m.height == w && m.data.len() == expected_len)
-            });
-            if !complete {
-                break;
-            }
-            levels += 1;
-            if w == 1 {
-                break;
-            }
-        }
-        if levels == 0 {
-            log::error!(
-                "skybox cubemap {}: faces have no usable texels",
-                handle.index()
-            );
-            return None;
-        }
-        let label = format!("skybox cubemap {}", handle.index());
-        let texture = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(&label),
-            size: wgpu::Extent3d {
-                width: size,
-                height: size,
-                depth_or_array_layers: 6,
-            },
-            mip_level_count: levels as u32,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::Rgba8UnormSrgb,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
+    // Mip levels every face has at the expected size.
+    let mut levels = 0usize;
+    loop {
+        let (w, expected_len) = {
+            let w = (size >> levels).max(1);
+            (w, w as usize * w as usize * 4)
+        };
+        let complete = cube.faces.iter().all(|f| {
+            f.mips
+                .get(levels)
+                .is_some_and(|m| m.width == w && m.height == w && m.data.len() == expected_len)
         });
-        let mut bytes = 0u64;
-        // In bands over all faces and levels, at most one band's staging memory at once.
+        if !complete {
+            break;
+        }
+        levels += 1;
+        if w == 1 {
+            break;
+        }
+    }
+    if levels == 0 {
+        log::error!(
+            "skybox cubemap {}: faces have no usable texels",
+            handle.index()
+        );
+        return None;
+    }
+    let label = format!("skybox cubemap {}", handle.index());
+    let extent = wgpu::Extent3d {
+        width: size,
+        height: size,
+        depth_or_array_layers: 6,
+    };
+    // A reload of the same size is written into the old texture: its bind group stays.
+    let reusable = old.filter(|old| {
+        old.texture.size() == extent && old.texture.mip_level_count() == levels as u32
+    });
+    if let Some(old) = reusable {
         let mut upload = BandedUpload::new(device, &ctx.queue);
-        for (layer, face) in cube.faces.iter().enumerate() {
-            for (level, mip) in face.mips.iter().take(levels).enumerate() {
-                bytes += upload.write(&texture, level as u32, layer as u32, &mip.data) as u64;
-            }
-        }
+        let bytes = write_faces(&mut upload, &old.texture, cube, levels);
         upload.flush();
-        let view = texture.create_view(&wgpu::TextureViewDescriptor {
-            label: Some(&format!("{label} cube view")),
-            dimension: Some(wgpu::TextureViewDimension::Cube),
-            ..Default::default()
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("skybox bind group"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: self.uniform.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::Sampler(&self.sampler),
-                },
-            ],
-        });
-        Some(ResidentCubemap {
-            handle,
-            generation,
-            bind_group,
-            _texture: texture,
-            bytes,
-        })
+        return Some(ResidentCubemap { bytes, ..old });
     }
+    let texture = device.create_texture(&wgpu::TextureDescriptor {
+        label: Some(&label),
+        size: wgpu::Extent3d {
+            width: size,
+            height: size,
+            depth_or_array_layers: 6,
+        },
+        mip_level_count: levels as u32,
+        sample_count: 1,
+        dimension: wgpu::TextureDimension::D2,
+        format: wgpu::TextureFormat::Rgba8UnormSrgb,
+        usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+        view_formats: &[],
+    });
+    let mut upload = BandedUpload::new(device, &ctx.queue);
+    let bytes = write_faces(&mut upload, &texture, cube, levels);
+    upload.flush();
+    let view = texture.create_view(&wgpu::TextureViewDescriptor {
+        label: Some(&format!("{label} cube view")),
+        dimension: Some(wgpu::TextureViewDimension::Cube),
+        ..Default::default()
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("skybox bind group"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(&view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+        ],
+    });
+    Some(ResidentCubemap {
+        bind_group,
+        texture,
+        bytes,
+    })
+}
 
-    /// The pipeline for `format`/`samples`, built on first use (a failure is logged once and
-    /// the sky is not drawn for that target).
-    fn pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        format: wgpu::TextureFormat,
-        samples: u32,
-    ) -> Option<&wgpu::RenderPipeline> {
-        let key = (format, samples);
-        if !self.pipelines.contains_key(&key) && !self.failed.contains(&key) {
-            match build_pipeline(device, &self.pipeline_layout, &self.module, format, samples) {
-                Ok(p) => {
-                    self.pipelines.insert(key, p);
-                }
-                Err(e) => {
-                    log::error!("{e}");
-                    self.failed.insert(key);
-                }
-            }
+/// Writes the first `levels` mip levels of every face of `cube` into `texture`, in bands over
+/// all faces and levels (at most one band's staging memory at once); returns the bytes.
+fn write_faces(
+    upload: &mut BandedUpload<'_>,
+    texture: &wgpu::Texture,
+    cube: &CubemapData,
+    levels: usize,
+) -> u64 {
+    let mut bytes = 0u64;
+    for (layer, face) in cube.faces.iter().enumerate() {
+        for (level, mip) in face.mips.iter().take(levels).enumerate() {
+            bytes += upload.write(texture, level as u32, layer as u32, &mip.data) as u64;
         }
-        self.pipelines.get(&key)
     }
+    bytes
 }
 
 fn build_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
     module: &wgpu::ShaderModule,
-    format: wgpu::TextureFormat,
-    samples: u32,
+    key: PipelineKey,
 ) -> Result<wgpu::RenderPipeline, String> {
+    let (format, samples) = (key.format, key.samples);
     let label = format!("skybox pipeline ({format:?}, {samples}x)");
     create_render_pipeline_checked(
         device,

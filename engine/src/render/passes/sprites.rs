@@ -4,8 +4,9 @@
 //! one instanced draw per [`SpriteDraw`] (alpha runs back to front, then additive per
 //! texture). With MSAA it keeps the colour unresolved for the cockpit pass, which resolves.
 //!
-//! GPU state kept between frames, all bounded: the pipelines (one per target format, sample
-//! count and blend mode), a grow-only instance buffer, and one texture bind group per
+//! GPU state kept between frames, all bounded: the pipelines (in the renderer's
+//! [`PipelineCache`], one per target format, sample count and blend mode), a grow-only
+//! instance buffer, and one texture bind group per
 //! resident texture generation drawn recently (textures themselves are the renderer's, shared
 //! with materials). [`SpritePass::retain_bind_groups`] drops bind groups of textures the
 //! renderer freed or replaced.
@@ -15,6 +16,7 @@ use crate::render::error::RenderError;
 use crate::render::grow_buffer::GrowBuffer;
 use crate::render::pass::{Pass, PassStats, PrepareContext, RecordContext};
 use crate::render::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
+use crate::render::pipeline_cache::{PipelineCache, PipelineKey};
 use crate::render::resources::ShaderError;
 use crate::sprite::{SpriteBatches, SpriteBlend, SpriteDraw, SpriteInstance};
 use std::collections::HashMap;
@@ -61,7 +63,6 @@ pub struct SpritePass {
     module: wgpu::ShaderModule,
     texture_layout: wgpu::BindGroupLayout,
     layout: wgpu::PipelineLayout,
-    pipelines: HashMap<(wgpu::TextureFormat, u32, SpriteBlend), Option<wgpu::RenderPipeline>>,
     uniform: wgpu::Buffer,
     frame_bind_group: wgpu::BindGroup,
     sampler: wgpu::Sampler,
@@ -69,8 +70,6 @@ pub struct SpritePass {
     /// Instances written by the last `prepare`.
     count: u32,
     bind_groups: HashMap<SpriteTextureKey, CachedBindGroup>,
-    /// Pipeline build errors, logged once each.
-    pub errors: Vec<ShaderError>,
     /// This frame's draws (copied from [`SpriteBatches`] by [`Pass::prepare`]).
     draws: Vec<SpriteDraw>,
 }
@@ -147,14 +146,12 @@ impl SpritePass {
             module,
             texture_layout,
             layout,
-            pipelines: HashMap::new(),
             uniform,
             frame_bind_group,
             sampler,
             instances: GrowBuffer::new("sprite instance buffer", wgpu::BufferUsages::VERTEX, 256),
             count: 0,
             bind_groups: HashMap::new(),
-            errors: Vec::new(),
             draws: Vec::new(),
         })
     }
@@ -201,37 +198,28 @@ impl SpritePass {
         }
     }
 
-    fn pipeline(
-        &mut self,
+    /// Builds, in `pipelines`, the pipeline of every blend mode `draws` use for a `target`
+    /// (format, samples) frame.
+    pub fn build_pipelines(
+        &self,
         device: &wgpu::Device,
-        format: wgpu::TextureFormat,
-        samples: u32,
-        blend: SpriteBlend,
+        pipelines: &mut PipelineCache,
+        target: (wgpu::TextureFormat, u32),
+        draws: &[SpriteDraw],
     ) {
-        let key = (format, samples, blend);
-        if self.pipelines.contains_key(&key) {
-            return;
-        }
-        let built = build_pipeline(device, &self.layout, &self.module, key);
-        let pipeline = match built {
-            Ok(p) => Some(p),
-            Err(message) => {
-                let e = ShaderError {
-                    file: "<embedded>/sprite.wgsl".to_owned(),
-                    line: 0,
-                    column: 0,
-                    message,
-                };
-                log::error!("{e}");
-                self.errors.push(e);
-                None
+        for blend in [SpriteBlend::Alpha, SpriteBlend::Additive] {
+            if draws.iter().any(|d| d.blend == blend) {
+                let key = pipeline_key(target, blend);
+                pipelines.get_or_build(key, |key| {
+                    build_pipeline(device, &self.layout, &self.module, key, blend)
+                });
             }
-        };
-        self.pipelines.insert(key, pipeline);
+        }
     }
 
     /// Records the sprite pass into `encoder` (nothing when there is nothing prepared):
-    /// loads `color` and `depth` (the world pass's), draws every [`SpriteDraw`] whose texture
+    /// loads `color` and `depth` (the world pass's), draws every [`SpriteDraw`] whose pipeline
+    /// [`Self::build_pipelines`] built in `pipelines` and whose texture
     /// `resolve` finds (a texture not resident this frame is skipped; `None` draws with
     /// `white`). `frame` is the renderer's frame counter (for the bind group sweep). Returns
     /// the draw calls.
@@ -243,6 +231,7 @@ impl SpritePass {
         color: ColorTarget<'_>,
         depth: &wgpu::TextureView,
         target: (wgpu::TextureFormat, u32),
+        pipelines: &PipelineCache,
         draws: &[SpriteDraw],
         resolve: &dyn Fn(
             crate::assets::Handle<crate::assets::TextureData>,
@@ -253,11 +242,9 @@ impl SpritePass {
         if self.count == 0 || draws.is_empty() {
             return 0;
         }
-        let (format, samples) = target;
-        // 1. Pipelines and bind groups, before the pass borrows them.
+        // 1. Bind groups, before the pass borrows them.
         let mut keys: Vec<Option<SpriteTextureKey>> = Vec::with_capacity(draws.len());
         for draw in draws {
-            self.pipeline(device, format, samples, draw.blend);
             let found = match draw.texture {
                 None => Some((WHITE_KEY, white)),
                 Some(h) => resolve(h),
@@ -304,8 +291,8 @@ impl SpritePass {
             let (Some(key), false) = (key, range.is_empty()) else {
                 continue;
             };
-            let (Some(Some(pipeline)), Some(group)) = (
-                self.pipelines.get(&(format, samples, draw.blend)),
+            let (Some(pipeline), Some(group)) = (
+                pipelines.get(pipeline_key(target, draw.blend)),
                 self.bind_groups.get(key),
             ) else {
                 continue;
@@ -352,6 +339,8 @@ impl Pass for SpritePass {
         if let Some(batches) = batches.filter(|_| self.count > 0) {
             self.draws.extend_from_slice(&batches.draws);
         }
+        let target = (ctx.target.format, ctx.target.samples);
+        self.build_pipelines(&ctx.gpu.device, ctx.pipelines, target, &self.draws);
         Ok(())
     }
 
@@ -363,6 +352,7 @@ impl Pass for SpritePass {
             ctx.color,
             ctx.depth,
             (ctx.target.format, ctx.target.samples),
+            ctx.pipelines,
             &draws,
             ctx.textures,
             ctx.white,
@@ -376,12 +366,22 @@ impl Pass for SpritePass {
     }
 }
 
+/// The key of the sprite pipeline for a `target` (format, samples) frame and `blend`.
+fn pipeline_key(target: (wgpu::TextureFormat, u32), blend: SpriteBlend) -> PipelineKey {
+    PipelineKey::new(super::SPRITES, target.0, target.1).with_variant(match blend {
+        SpriteBlend::Alpha => 0,
+        SpriteBlend::Additive => 1,
+    })
+}
+
 fn build_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
     module: &wgpu::ShaderModule,
-    (format, samples, blend): (wgpu::TextureFormat, u32, SpriteBlend),
+    key: PipelineKey,
+    blend: SpriteBlend,
 ) -> Result<wgpu::RenderPipeline, String> {
+    let (format, samples) = (key.format, key.samples);
     let label = format!("sprite pipeline ({format:?}, {samples}x, {blend:?})");
     let blend_state = match blend {
         SpriteBlend::Alpha => wgpu::BlendState::ALPHA_BLENDING,

@@ -20,6 +20,8 @@ use super::super::error::RenderError;
 use super::super::grow_buffer::GrowBuffer;
 use super::super::pass::{Pass, PassStats, PrepareContext, RecordContext};
 use super::super::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
+use super::super::pipeline_cache::{PipelineCache, PipelineKey};
+use super::super::residency::{Ensured, GpuBytes, Residency};
 use super::super::resources::ShaderError;
 use super::super::texture::{BandedUpload, GpuTexture, submit_and_wait};
 use crate::assets::{Assets, Handle};
@@ -29,7 +31,6 @@ use crate::terrain::{Terrain, TerrainData};
 use crate::transform::GlobalTransform;
 use bevy_ecs::entity::Entity;
 use bevy_ecs::world::World;
-use std::collections::{HashMap, HashSet};
 
 /// The terrain shader, embedded.
 pub const TERRAIN_WGSL: &str = include_str!("../../../../shaders/terrain.wgsl");
@@ -130,14 +131,21 @@ fn index_range(grid: u32, quadrant: u8) -> std::ops::Range<u32> {
 }
 
 #[derive(Debug)]
-struct ResidentTerrain {
-    key: (Entity, Handle<TerrainData>, u32),
+pub(crate) struct ResidentTerrain {
     tree: LodTree,
     uniform: wgpu::Buffer,
     bind_group: wgpu::BindGroup,
-    _textures: [GpuTexture; 2],
-    _heights: wgpu::Texture,
+    /// Colour and normal maps; with the heights, written in place by a reload of the same
+    /// shape.
+    maps: [GpuTexture; 2],
+    heights: wgpu::Texture,
     bytes: u64,
+}
+
+impl GpuBytes for ResidentTerrain {
+    fn gpu_bytes(&self) -> u64 {
+        self.bytes
+    }
 }
 
 /// This frame's terrain draw.
@@ -166,18 +174,17 @@ pub struct TerrainPass {
     module: wgpu::ShaderModule,
     layout: wgpu::BindGroupLayout,
     pipeline_layout: wgpu::PipelineLayout,
-    pipelines: HashMap<(wgpu::TextureFormat, u32), wgpu::RenderPipeline>,
-    failed: HashSet<(wgpu::TextureFormat, u32)>,
     sampler: wgpu::Sampler,
     mesh: Option<GridMesh>,
-    resident: Option<ResidentTerrain>,
+    /// The drawn terrain's GPU copy (at most one is kept); `None` where its upload failed.
+    terrains: Residency<TerrainData, Option<ResidentTerrain>>,
     instances: GrowBuffer<PatchInstance>,
     patches: Vec<Patch>,
     staging: Vec<PatchInstance>,
     groups: Vec<(u8, std::ops::Range<u32>)>,
     frame: TerrainFrame,
-    active: bool,
-    warned: Option<(Handle<TerrainData>, u32)>,
+    /// The terrain this frame draws (patches selected), if any.
+    active: Option<Handle<TerrainData>>,
     /// LOD settings that failed to build a tree (so they are not rebuilt every frame).
     rejected_lod: Option<crate::terrain::LodSettings>,
 }
@@ -243,25 +250,22 @@ impl TerrainPass {
             module,
             layout,
             pipeline_layout,
-            pipelines: HashMap::new(),
-            failed: HashSet::new(),
             sampler,
             mesh: None,
-            resident: None,
+            terrains: Residency::new("terrain"),
             instances: GrowBuffer::new("terrain patch instances", wgpu::BufferUsages::VERTEX, 64),
             patches: Vec::new(),
             staging: Vec::new(),
             groups: Vec::new(),
             frame: TerrainFrame::default(),
-            active: false,
-            warned: None,
+            active: None,
             rejected_lod: None,
         })
     }
 
     /// Bytes held on the GPU for the current terrain (heights and maps; 0 without one).
     pub fn resident_bytes(&self) -> u64 {
-        self.resident.as_ref().map_or(0, |r| r.bytes)
+        self.terrains.bytes()
     }
 
     /// The patch instance buffer's capacity (grow-only).
@@ -275,67 +279,69 @@ impl TerrainPass {
     }
 
     /// Prepares this frame's terrain: follows the first entity with a [`Terrain`] (uploading
-    /// its data when the entity, handle or generation changed and dropping the old copy;
-    /// dropping it when there is none), selects the patches for `camera` (culled against its
-    /// frustum), writes them and the uniform. Reads [`Terrain`], [`GlobalTransform`] and
-    /// [`Assets<TerrainData>`]. Returns whether it uploaded.
+    /// its data when the handle or generation changed — into the old copy's textures where the
+    /// shapes agree — and dropping copies of other terrains; dropping it when there is none),
+    /// selects the patches for `camera` (culled against its frustum), writes them and the
+    /// uniform, and builds `key`'s pipeline in `pipelines` on first use. Reads [`Terrain`],
+    /// [`GlobalTransform`] and [`Assets<TerrainData>`]; releases the CPU maps of what it
+    /// uploads when the terrain's files can give them back. Returns whether it uploaded.
+    #[allow(clippy::too_many_arguments)]
     pub fn update(
         &mut self,
         ctx: &GpuContext,
         world: &mut World,
         camera: Option<&CameraView>,
-        format: wgpu::TextureFormat,
-        samples: u32,
+        pipelines: &mut PipelineCache,
+        key: PipelineKey,
+        frame: u64,
     ) -> bool {
-        self.active = false;
+        self.active = None;
         self.frame = TerrainFrame::default();
         let mut query = world.query::<(Entity, &Terrain, Option<&GlobalTransform>)>();
         let found = query
             .iter(world)
             .min_by_key(|(e, ..)| *e)
-            .map(|(e, t, g)| (e, *t, g.map_or(glam::Vec3::ZERO, |g| g.translation())));
-        let Some((entity, terrain, translation)) = found else {
-            self.resident = None;
-            return false;
-        };
-        let Some(generation) = world
-            .get_resource::<Assets<TerrainData>>()
-            .and_then(|a| a.generation(terrain.data))
+            .map(|(_, t, g)| (*t, g.map_or(glam::Vec3::ZERO, |g| g.translation())));
+        let Some(((terrain, translation), mut assets)) =
+            found.zip(world.get_resource_mut::<Assets<TerrainData>>())
         else {
-            self.resident = None;
+            self.terrains.clear();
             return false;
         };
-        let key = (entity, terrain.data, generation);
-        let mut uploaded = false;
+        let pipeline_key = key;
         // Keyed by the data, not the entity: a respawned entity with the same terrain keeps
-        // the GPU copy (its CPU maps were released after the first upload). A terrain that
-        // failed to upload is not retried until its data changes.
-        if self
-            .resident
-            .as_ref()
-            .is_none_or(|r| (r.key.1, r.key.2) != (key.1, key.2))
-            && self.warned != Some((key.1, key.2))
-        {
-            self.resident = None;
-            self.resident = self.upload(ctx, world, &terrain, key);
-            uploaded = self.resident.is_some();
-        }
+        // the GPU copy. A terrain that failed to upload is not retried until its data changes.
+        self.terrains.retain(|h, _| h == terrain.data);
+        let (layout, sampler) = (&self.layout, &self.sampler);
+        let ensured = self
+            .terrains
+            .ensure(&mut assets, terrain.data, frame, false, |data, old| {
+                upload(ctx, (layout, sampler), data, &terrain, old.flatten())
+            });
+        let uploaded = ensured == Ensured::Uploaded
+            && self
+                .terrains
+                .get(terrain.data)
+                .is_some_and(|r| r.gpu.is_some());
         // New LOD settings need a new tree only (the heights on the GPU stay).
-        if let Some(resident) = self.resident.as_mut()
+        if let Some(resident) = self
+            .terrains
+            .get_mut(terrain.data)
+            .and_then(|r| r.gpu.as_mut())
             && resident.tree.settings != terrain.lod
             && self.rejected_lod != Some(terrain.lod)
         {
-            let data = world
-                .get_resource::<Assets<TerrainData>>()
-                .and_then(|a| a.get(terrain.data));
-            match data.map(|d| LodTree::new(d, terrain.lod)) {
+            match assets
+                .get(terrain.data)
+                .map(|d| LodTree::new(d, terrain.lod))
+            {
                 Some(Ok(tree)) => resident.tree = tree,
                 Some(Err(e)) => {
                     // Logged once; not retried until the settings change again.
                     self.rejected_lod = Some(terrain.lod);
                     log::error!(
                         "terrain {}: {e}; keeping the last LOD settings",
-                        key.1.index()
+                        terrain.data.index()
                     );
                 }
                 None => {}
@@ -344,17 +350,23 @@ impl TerrainPass {
         let Some(camera) = camera else {
             return uploaded;
         };
-        let Some(resident) = self.resident.as_ref() else {
+        let Some(resident) = self.terrains.get(terrain.data).and_then(|r| r.gpu.as_ref()) else {
             return uploaded;
         };
         let grid = resident.tree.grid;
         if self.mesh.as_ref().is_none_or(|m| m.grid != grid) {
             self.mesh = Some(create_grid(&ctx.device, grid));
         }
-        if self.pipeline(&ctx.device, format, samples).is_none() {
+        let (device, layout, module) = (&ctx.device, &self.pipeline_layout, &self.module);
+        if pipelines
+            .get_or_build(pipeline_key, |key| {
+                build_pipeline(device, layout, module, key)
+            })
+            .is_none()
+        {
             return uploaded;
         }
-        let Some(resident) = self.resident.as_ref() else {
+        let Some(resident) = self.terrains.get(terrain.data).and_then(|r| r.gpu.as_ref()) else {
             return uploaded;
         };
         let tree = &resident.tree;
@@ -401,145 +413,24 @@ impl TerrainPass {
         }
         self.instances
             .write(&ctx.device, &ctx.queue, &self.staging, u64::MAX);
-        self.active = true;
+        self.active = Some(terrain.data);
         uploaded
     }
 
-    /// The draw for this frame, when [`Self::update`] selected patches to draw.
-    pub fn draw_item(&self, format: wgpu::TextureFormat, samples: u32) -> Option<TerrainDraw<'_>> {
-        if !self.active {
-            return None;
-        }
+    /// The draw for this frame, with `key`'s pipeline from `pipelines`, when [`Self::update`]
+    /// selected patches to draw.
+    pub fn draw_item<'a>(
+        &'a self,
+        pipelines: &'a PipelineCache,
+        key: PipelineKey,
+    ) -> Option<TerrainDraw<'a>> {
+        let resident = self.terrains.get(self.active?)?.gpu.as_ref()?;
         Some(TerrainDraw {
-            pipeline: self.pipelines.get(&(format, samples))?,
-            bind_group: &self.resident.as_ref()?.bind_group,
+            pipeline: pipelines.get(key)?,
+            bind_group: &resident.bind_group,
             mesh: self.mesh.as_ref()?,
             instances: self.instances.buffer()?,
             groups: &self.groups,
-        })
-    }
-
-    fn upload(
-        &mut self,
-        ctx: &GpuContext,
-        world: &mut World,
-        terrain: &Terrain,
-        key: (Entity, Handle<TerrainData>, u32),
-    ) -> Option<ResidentTerrain> {
-        let mut assets = world.get_resource_mut::<Assets<TerrainData>>()?;
-        let data = assets.get_mut(terrain.data)?;
-        let device = &ctx.device;
-        let max = device.limits().max_texture_dimension_2d;
-        if data.side > max {
-            self.warned = Some((key.1, key.2));
-            log::error!(
-                "terrain {}: side {} exceeds the device's texture limit {max}",
-                key.1.index(),
-                data.side
-            );
-            return None;
-        }
-        let tree = match LodTree::new(data, terrain.lod) {
-            Ok(t) => t,
-            Err(e) => {
-                self.warned = Some((key.1, key.2));
-                log::error!("terrain {}: {e}", key.1.index());
-                return None;
-            }
-        };
-        let label = format!("terrain {} heights", key.1.index());
-        let extent = wgpu::Extent3d {
-            width: data.side,
-            height: data.side,
-            depth_or_array_layers: 1,
-        };
-        let heights = device.create_texture(&wgpu::TextureDescriptor {
-            label: Some(&label),
-            size: extent,
-            mip_level_count: 1,
-            sample_count: 1,
-            dimension: wgpu::TextureDimension::D2,
-            format: wgpu::TextureFormat::R32Float,
-            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
-            view_formats: &[],
-        });
-        // In bands, each map's staging memory freed before the next one's is allocated.
-        let mut upload = BandedUpload::new(device, &ctx.queue);
-        upload.write(&heights, 0, 0, bytemuck::cast_slice(&data.heights));
-        upload.flush();
-        let map = |map: &Option<crate::assets::TextureData>,
-                   fallback: [u8; 4],
-                   srgb: bool,
-                   what: &str| {
-            let label = format!("terrain {} {what} map", key.1.index());
-            match map.as_ref().filter(|m| !m.is_released()) {
-                Some(m) => GpuTexture::upload(device, &ctx.queue, m, &label),
-                None => GpuTexture::solid(
-                    device,
-                    &ctx.queue,
-                    fallback,
-                    if srgb {
-                        wgpu::TextureFormat::Rgba8UnormSrgb
-                    } else {
-                        wgpu::TextureFormat::Rgba8Unorm
-                    },
-                    &label,
-                ),
-            }
-        };
-        let color = map(&data.color, [255; 4], true, "colour");
-        submit_and_wait(&ctx.device, &ctx.queue);
-        let normal = map(&data.normal, [128, 255, 128, 255], false, "normal");
-        submit_and_wait(&ctx.device, &ctx.queue);
-        // The maps live on the GPU only from now on; heights stay for the height query.
-        for m in [&mut data.color, &mut data.normal].into_iter().flatten() {
-            m.release_cpu_data();
-        }
-        let uniform = device.create_buffer(&wgpu::BufferDescriptor {
-            label: Some("terrain uniform"),
-            size: size_of::<TerrainUniform>() as u64,
-            usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
-            mapped_at_creation: false,
-        });
-        let heights_view = heights.create_view(&wgpu::TextureViewDescriptor {
-            label: Some(&format!("{label} view")),
-            ..Default::default()
-        });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("terrain bind group"),
-            layout: &self.layout,
-            entries: &[
-                wgpu::BindGroupEntry {
-                    binding: 0,
-                    resource: uniform.as_entire_binding(),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 1,
-                    resource: wgpu::BindingResource::TextureView(&heights_view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 2,
-                    resource: wgpu::BindingResource::TextureView(&color.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 3,
-                    resource: wgpu::BindingResource::TextureView(&normal.view),
-                },
-                wgpu::BindGroupEntry {
-                    binding: 4,
-                    resource: wgpu::BindingResource::Sampler(&self.sampler),
-                },
-            ],
-        });
-        let bytes = u64::from(data.side) * u64::from(data.side) * 4 + color.bytes + normal.bytes;
-        Some(ResidentTerrain {
-            key,
-            tree,
-            uniform,
-            bind_group,
-            _textures: [color, normal],
-            _heights: heights,
-            bytes,
         })
     }
 
@@ -548,27 +439,140 @@ impl TerrainPass {
     pub fn bind_group_layout(&self) -> &wgpu::BindGroupLayout {
         &self.layout
     }
+}
 
-    fn pipeline(
-        &mut self,
-        device: &wgpu::Device,
-        format: wgpu::TextureFormat,
-        samples: u32,
-    ) -> Option<&wgpu::RenderPipeline> {
-        let key = (format, samples);
-        if !self.pipelines.contains_key(&key) && !self.failed.contains(&key) {
-            match build_pipeline(device, &self.pipeline_layout, &self.module, format, samples) {
-                Ok(p) => {
-                    self.pipelines.insert(key, p);
-                }
-                Err(e) => {
-                    log::error!("{e}");
-                    self.failed.insert(key);
-                }
-            }
-        }
-        self.pipelines.get(&key)
+/// Uploads `data` (heights, colour and normal maps; a missing map gets a flat fallback) with
+/// its LOD tree and bind group, into `old`'s textures where the shapes agree; `None` (logged)
+/// when the device cannot hold it or its LOD settings do not fit it.
+fn upload(
+    ctx: &GpuContext,
+    (layout, sampler): (&wgpu::BindGroupLayout, &wgpu::Sampler),
+    data: &TerrainData,
+    terrain: &Terrain,
+    old: Option<ResidentTerrain>,
+) -> Option<ResidentTerrain> {
+    let index = terrain.data.index();
+    let device = &ctx.device;
+    let max = device.limits().max_texture_dimension_2d;
+    if data.side > max {
+        log::error!(
+            "terrain {index}: side {} exceeds the device's texture limit {max}",
+            data.side
+        );
+        return None;
     }
+    let tree = match LodTree::new(data, terrain.lod) {
+        Ok(t) => t,
+        Err(e) => {
+            log::error!("terrain {index}: {e}");
+            return None;
+        }
+    };
+    let label = format!("terrain {index} heights");
+    let extent = wgpu::Extent3d {
+        width: data.side,
+        height: data.side,
+        depth_or_array_layers: 1,
+    };
+    // A reload of the same shape is written into the old textures.
+    let (old_heights, old_maps) = match old {
+        Some(old) if old.heights.size() == extent => (Some(old.heights), Some(old.maps)),
+        Some(old) => (None, Some(old.maps)),
+        None => (None, None),
+    };
+    let [old_color, old_normal] = old_maps.map_or([None, None], |[c, n]| [Some(c), Some(n)]);
+    let heights = old_heights.unwrap_or_else(|| {
+        device.create_texture(&wgpu::TextureDescriptor {
+            label: Some(&label),
+            size: extent,
+            mip_level_count: 1,
+            sample_count: 1,
+            dimension: wgpu::TextureDimension::D2,
+            format: wgpu::TextureFormat::R32Float,
+            usage: wgpu::TextureUsages::TEXTURE_BINDING | wgpu::TextureUsages::COPY_DST,
+            view_formats: &[],
+        })
+    });
+    // In bands, each map's staging memory freed before the next one's is allocated.
+    let mut upload = BandedUpload::new(device, &ctx.queue);
+    upload.write(&heights, 0, 0, bytemuck::cast_slice(&data.heights));
+    upload.flush();
+    let map = |map: &Option<crate::assets::TextureData>,
+               old: Option<GpuTexture>,
+               fallback: [u8; 4],
+               srgb: bool,
+               what: &str| {
+        let label = format!("terrain {index} {what} map");
+        match map.as_ref().filter(|m| !m.is_released()) {
+            Some(m) => GpuTexture::update(device, &ctx.queue, old, m, &label),
+            None => GpuTexture::solid(
+                device,
+                &ctx.queue,
+                fallback,
+                if srgb {
+                    wgpu::TextureFormat::Rgba8UnormSrgb
+                } else {
+                    wgpu::TextureFormat::Rgba8Unorm
+                },
+                &label,
+            ),
+        }
+    };
+    let color = map(&data.color, old_color, [255; 4], true, "colour");
+    submit_and_wait(&ctx.device, &ctx.queue);
+    let normal = map(
+        &data.normal,
+        old_normal,
+        [128, 255, 128, 255],
+        false,
+        "normal",
+    );
+    submit_and_wait(&ctx.device, &ctx.queue);
+    let uniform = device.create_buffer(&wgpu::BufferDescriptor {
+        label: Some("terrain uniform"),
+        size: size_of::<TerrainUniform>() as u64,
+        usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
+        mapped_at_creation: false,
+    });
+    let heights_view = heights.create_view(&wgpu::TextureViewDescriptor {
+        label: Some(&format!("{label} view")),
+        ..Default::default()
+    });
+    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some("terrain bind group"),
+        layout,
+        entries: &[
+            wgpu::BindGroupEntry {
+                binding: 0,
+                resource: uniform.as_entire_binding(),
+            },
+            wgpu::BindGroupEntry {
+                binding: 1,
+                resource: wgpu::BindingResource::TextureView(&heights_view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 2,
+                resource: wgpu::BindingResource::TextureView(&color.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 3,
+                resource: wgpu::BindingResource::TextureView(&normal.view),
+            },
+            wgpu::BindGroupEntry {
+                binding: 4,
+                resource: wgpu::BindingResource::Sampler(sampler),
+            },
+        ],
+    });
+    let bytes = u64::from(data.side) * u64::from(data.side) * 4 + color.bytes + normal.bytes;
+    Some(ResidentTerrain {
+        tree,
+        uniform,
+        bind_group,
+        maps: [color, normal],
+        heights,
+        bytes,
+    })
 }
 
 impl Pass for TerrainPass {
@@ -577,15 +581,17 @@ impl Pass for TerrainPass {
     }
 
     fn prepare(&mut self, ctx: &mut PrepareContext<'_>) -> Result<(), RenderError> {
-        let (format, samples) = (ctx.target.format, ctx.target.samples);
-        if self.update(ctx.gpu, ctx.world, ctx.camera.as_ref(), format, samples) {
+        let key = PipelineKey::new(super::TERRAIN, ctx.target.format, ctx.target.samples);
+        let (camera, frame) = (ctx.camera.as_ref(), ctx.frame);
+        if self.update(ctx.gpu, ctx.world, camera, ctx.pipelines, key, frame) {
             ctx.note_upload();
         }
         Ok(())
     }
 
     fn record(&mut self, ctx: &mut RecordContext<'_>) -> PassStats {
-        let Some(t) = self.draw_item(ctx.target.format, ctx.target.samples) else {
+        let key = PipelineKey::new(super::TERRAIN, ctx.target.format, ctx.target.samples);
+        let Some(t) = self.draw_item(ctx.pipelines, key) else {
             return PassStats::default();
         };
         let mut pass = super::load_pass(
@@ -643,9 +649,9 @@ fn build_pipeline(
     device: &wgpu::Device,
     layout: &wgpu::PipelineLayout,
     module: &wgpu::ShaderModule,
-    format: wgpu::TextureFormat,
-    samples: u32,
+    key: PipelineKey,
 ) -> Result<wgpu::RenderPipeline, String> {
+    let (format, samples) = (key.format, key.samples);
     let label = format!("terrain pipeline ({format:?}, {samples}x)");
     create_render_pipeline_checked(
         device,

@@ -109,7 +109,9 @@ pub(crate) fn load_model(
         warnings: import_warnings,
     } = import_model(path)?;
     warnings.extend(import_warnings.iter().cloned());
-    let handle = world.resource_mut::<Assets<MeshData>>().add(mesh);
+    let handle = world
+        .resource_mut::<Assets<MeshData>>()
+        .add_from_file(mesh, path);
     world.resource_mut::<ModelCache>().models.insert(
         key,
         CachedModel {
