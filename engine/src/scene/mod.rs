@@ -29,11 +29,14 @@ pub use format::{
     TransformDesc, line_of,
 };
 pub use prefab::Prefab;
-pub use reload::{HotReload, ReloadReport, hot_reload, reload_changed_assets};
+pub use reload::{
+    HotReload, ReloadReport, hot_reload, reload_changed_assets, restore_released_assets,
+};
 pub use spawn::{PreparedScene, apply_scene, prepare_scene, spawn_model, sun_direction};
 pub use terrain::TerrainDesc;
 
 use crate::app::{App, Plugin, PreUpdate};
+use crate::assets::RestoreCpuData;
 use bevy_ecs::prelude::*;
 use std::path::Path;
 
@@ -58,7 +61,10 @@ impl Plugin for ScenePlugin {
             .init_resource::<crate::assets::Assets<crate::assets::CubemapData>>()
             .init_resource::<ModelCache>()
             .init_resource::<HotReload>()
-            .add_systems(PreUpdate, hot_reload.in_set(SceneSystems::HotReload));
+            .add_systems(PreUpdate, hot_reload.in_set(SceneSystems::HotReload))
+            .add_systems(RestoreCpuData, |world: &mut World| {
+                restore_released_assets(world);
+            });
     }
 }
 

@@ -404,3 +404,99 @@ pub fn hot_reload(world: &mut World) {
         reload_changed_assets(world);
     }
 }
+
+/// Reads again from their files the CPU data of every asset whose copy the renderer released:
+/// each mesh from its model file, each texture, the scene's skybox faces and terrain files.
+/// Runs in [`RestoreCpuData`](crate::assets::RestoreCpuData), which a renderer runs after it
+/// replaced a lost GPU device. The data is put back in place (no generation bump: it is the
+/// same asset). A file that can no longer be read is reported (logged, and in the returned
+/// report); its asset stays without CPU data and is not drawn until it is loaded again.
+pub fn restore_released_assets(world: &mut World) -> ReloadReport {
+    let mut report = ReloadReport::default();
+    let released =
+        |path: Option<&Path>, released: bool| path.filter(|_| released).map(Path::to_path_buf);
+    let meshes: Vec<(Handle<MeshData>, PathBuf)> = world
+        .get_resource::<Assets<MeshData>>()
+        .map(|a| {
+            a.iter()
+                .filter_map(|(h, m)| Some((h, released(a.path(h), m.is_released())?)))
+                .collect()
+        })
+        .unwrap_or_default();
+    for (handle, path) in meshes {
+        match import_model(&path) {
+            Ok(model) => {
+                if let Some(slot) = world.resource_mut::<Assets<MeshData>>().get_mut(handle) {
+                    *slot = model.mesh;
+                }
+                report.reloaded.push(path);
+            }
+            Err(source) => {
+                log::error!("restoring a mesh: {source}");
+                report.errors.push(ReloadError::Model { source });
+            }
+        }
+    }
+    let limit = TextureLimits::max_dimension_in(world);
+    let textures: Vec<(Handle<TextureData>, PathBuf, crate::assets::ColorSpace)> = world
+        .get_resource::<Assets<TextureData>>()
+        .map(|a| {
+            a.iter()
+                .filter_map(|(h, t)| {
+                    Some((h, released(a.path(h), t.is_released())?, t.color_space))
+                })
+                .collect()
+        })
+        .unwrap_or_default();
+    for (handle, path, color_space) in textures {
+        match load_texture(&path, color_space, limit) {
+            Ok(texture) => {
+                if let Some(slot) = world.resource_mut::<Assets<TextureData>>().get_mut(handle) {
+                    *slot = texture;
+                }
+                report.reloaded.push(path);
+            }
+            Err(source) => {
+                log::error!("restoring a texture: {source}");
+                report.errors.push(ReloadError::Texture { source });
+            }
+        }
+    }
+    let skies: Vec<Handle<CubemapData>> = world
+        .get_resource::<Assets<CubemapData>>()
+        .map(|a| {
+            a.iter()
+                .filter(|(_, c)| c.is_released() && !c.sources.is_empty())
+                .map(|(h, _)| h)
+                .collect()
+        })
+        .unwrap_or_default();
+    for handle in skies {
+        if let Err(source) = super::skybox::restore(world, handle) {
+            log::error!("restoring the skybox: {source}");
+            report.errors.push(ReloadError::Skybox { source });
+        }
+    }
+    let terrains: Vec<Handle<crate::terrain::TerrainData>> = world
+        .get_resource::<Assets<crate::terrain::TerrainData>>()
+        .map(|a| {
+            a.iter()
+                .filter(|(_, t)| {
+                    !t.sources.is_empty()
+                        && [&t.color, &t.normal]
+                            .into_iter()
+                            .flatten()
+                            .any(TextureData::is_released)
+                })
+                .map(|(h, _)| h)
+                .collect()
+        })
+        .unwrap_or_default();
+    for handle in terrains {
+        if let Err(source) = super::terrain::restore(world, handle) {
+            log::error!("restoring the terrain: {source}");
+            report.errors.push(ReloadError::Terrain { source });
+        }
+    }
+    report
+}

@@ -71,22 +71,42 @@ pub(crate) fn watched_faces(world: &World) -> Vec<(PathBuf, Handle<CubemapData>)
 /// ([`Assets::replace`] bumps the generation, so the renderer uploads again and drops the old
 /// copy). On error the last good sky stays and the error is returned.
 pub(crate) fn reload(world: &mut World, handle: Handle<CubemapData>) -> Result<(), CubemapError> {
+    if let Some(cubemap) = read_again(world, handle)? {
+        world
+            .resource_mut::<Assets<CubemapData>>()
+            .replace(handle, cubemap);
+    }
+    Ok(())
+}
+
+/// Reads the faces of a sky whose texels were released again and puts them back in place
+/// (the same asset: no generation bump), for a renderer that lost its GPU copy.
+pub(crate) fn restore(world: &mut World, handle: Handle<CubemapData>) -> Result<(), CubemapError> {
+    if let Some(cubemap) = read_again(world, handle)?
+        && let Some(slot) = world.resource_mut::<Assets<CubemapData>>().get_mut(handle)
+    {
+        *slot = cubemap;
+    }
+    Ok(())
+}
+
+/// The sky at `handle` read again from its six face files; `None` when it has no such files.
+fn read_again(
+    world: &World,
+    handle: Handle<CubemapData>,
+) -> Result<Option<CubemapData>, CubemapError> {
     let limit = TextureLimits::max_dimension_in(world);
     let Some(sources) = world
         .get_resource::<Assets<CubemapData>>()
         .and_then(|a| a.get(handle))
         .map(|c| c.sources.clone())
     else {
-        return Ok(());
+        return Ok(None);
     };
     let Ok(paths) = <[PathBuf; 6]>::try_from(sources) else {
-        return Ok(());
+        return Ok(None);
     };
-    let cubemap = load_cubemap(&paths, limit)?;
-    world
-        .resource_mut::<Assets<CubemapData>>()
-        .replace(handle, cubemap);
-    Ok(())
+    load_cubemap(&paths, limit).map(Some)
 }
 
 #[cfg(test)]

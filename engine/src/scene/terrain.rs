@@ -165,18 +165,38 @@ pub(crate) fn watched_files(world: &World) -> Vec<(PathBuf, Handle<TerrainData>)
 /// ([`Assets::replace`] bumps the generation, so the renderer uploads again and drops the old
 /// copy). On error the last good terrain stays and the error is returned.
 pub(crate) fn reload(world: &mut World, handle: Handle<TerrainData>) -> Result<(), TerrainError> {
+    if let Some(data) = read_again(world, handle)? {
+        world
+            .resource_mut::<Assets<TerrainData>>()
+            .replace(handle, data);
+    }
+    Ok(())
+}
+
+/// Reads a terrain whose maps were released again and puts it back in place (the same asset:
+/// no generation bump), for a renderer that lost its GPU copy.
+pub(crate) fn restore(world: &mut World, handle: Handle<TerrainData>) -> Result<(), TerrainError> {
+    if let Some(data) = read_again(world, handle)?
+        && let Some(slot) = world.resource_mut::<Assets<TerrainData>>().get_mut(handle)
+    {
+        *slot = data;
+    }
+    Ok(())
+}
+
+/// The terrain at `handle` read again from its descriptor; `None` when it has none.
+fn read_again(
+    world: &World,
+    handle: Handle<TerrainData>,
+) -> Result<Option<TerrainData>, TerrainError> {
     let Some(descriptor) = world
         .get_resource::<Assets<TerrainData>>()
         .and_then(|a| a.get(handle))
         .and_then(|t| t.sources.first().cloned())
     else {
-        return Ok(());
+        return Ok(None);
     };
-    let data = TerrainData::load(&descriptor)?;
-    world
-        .resource_mut::<Assets<TerrainData>>()
-        .replace(handle, data);
-    Ok(())
+    TerrainData::load(&descriptor).map(Some)
 }
 
 #[cfg(test)]

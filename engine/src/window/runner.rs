@@ -149,6 +149,18 @@ impl<H: WindowHooks> Runner<'_, H> {
                 surface_format: format,
             },
         );
+        if live.renderer.context().is_lost() {
+            // A new device, the surface configured on it; this frame draws the world on it.
+            let recovered = live
+                .renderer
+                .recover(self.app.world_mut(), Some(&live.surface));
+            if let Err(e) = recovered {
+                self.error = Some(e.into());
+                event_loop.exit();
+                return;
+            }
+            live.configure(size.width, size.height);
+        }
         if let Some(config) = live.config.clone() {
             match acquire(&live.surface, &config) {
                 Acquired::Frame(frame) => {
@@ -170,12 +182,9 @@ impl<H: WindowHooks> Runner<'_, H> {
                             );
                         },
                     );
-                    if let Err(e) = result {
-                        if live.renderer.context().is_lost() {
-                            self.error = Some(e.into());
-                            event_loop.exit();
-                            return;
-                        }
+                    if let Err(e) = result
+                        && !live.renderer.context().is_lost()
+                    {
                         log::error!("frame: {e}");
                     }
                     if suboptimal {

@@ -4,6 +4,7 @@
 //! memory are a binary of their own (`tests/memory/`).
 mod batching_scene;
 mod cycle_log;
+mod device_loss;
 mod golden;
 mod gpu_validation_log;
 mod hud_gpu;
