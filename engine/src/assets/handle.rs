@@ -229,6 +229,26 @@ impl<T: Send + Sync + 'static> Assets<T> {
 }
 
 impl Assets<TextureData> {
+    /// The role the texture at `handle` was loaded for by [`Self::load_texture`] (`None` for
+    /// a texture loaded or added another way).
+    pub fn role(&self, handle: Handle<TextureData>) -> Option<TextureRole> {
+        let tag = self
+            .slots
+            .get(handle.index as usize)
+            .filter(|s| s.asset.is_some())?
+            .source
+            .as_ref()?
+            .1;
+        [
+            TextureRole::Diffuse,
+            TextureRole::Specular,
+            TextureRole::Glow,
+            TextureRole::Normal,
+        ]
+        .into_iter()
+        .find(|role| *role as u32 + 1 == tag)
+    }
+
     /// The handle of the texture at `path` for `role`, loaded once. A missing or broken file
     /// gets the role's fallback texture and **one** warning (logged and returned as `Err` in
     /// the second field the first time); later calls for the same path return the same fallback

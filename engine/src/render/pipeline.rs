@@ -232,9 +232,10 @@ pub fn default_shader_dir() -> Option<PathBuf> {
     found.parent().map(Path::to_path_buf)
 }
 
-/// The [`PipelineKey::pass`] of the Phong pipelines (the world and cockpit passes draw with
-/// them); their variant is the front face ([`phong_variant`]).
-pub const PHONG_PIPELINES: &str = "phong";
+/// The [`PipelineKey::pass`] of the Phong pipelines: the world pass's label (the cockpit pass
+/// draws with them too), which no other pass can take; their variant is the front face
+/// ([`phong_variant`]).
+pub const PHONG_PIPELINES: &str = "world";
 
 /// The Phong pipeline variant for `front_face`: 0 for ordinary instances (`Cw`), 1 for
 /// mirrored ones (`Ccw`).

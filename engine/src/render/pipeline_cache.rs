@@ -78,13 +78,13 @@ impl PipelineCache {
         self.built.get(&key).is_some_and(Option::is_none)
     }
 
-    /// The keys of `pass`'s pipelines (built or failed), for a pass that rebuilds them all
-    /// from a new shader.
+    /// The keys of `pass`'s built pipelines, for a pass that rebuilds them all from a new
+    /// shader (a key that failed is tried again on its next use after the rebuild).
     pub fn keys_of(&self, pass: &str) -> Vec<PipelineKey> {
         self.built
-            .keys()
-            .filter(|k| k.pass == pass)
-            .copied()
+            .iter()
+            .filter(|(k, p)| k.pass == pass && p.is_some())
+            .map(|(k, _)| *k)
             .collect()
     }
 
@@ -141,8 +141,10 @@ mod tests {
         assert!(cache.get_or_build(key, refuse).is_none());
         assert_eq!(builds.get(), 1, "a failure is not built again");
         assert!(cache.failed(key) && cache.get(key).is_none() && cache.is_empty());
-        assert_eq!(cache.keys_of("test"), vec![key]);
-        assert!(cache.keys_of("other").is_empty());
+        assert!(
+            cache.keys_of("test").is_empty(),
+            "only built keys are rebuilt"
+        );
         // Another variant of the same pass is its own key.
         assert!(!cache.failed(key.with_variant(0)));
         cache.forget_pass("test");

@@ -338,7 +338,13 @@ impl Renderer {
                 after = Some(label);
                 continue;
             }
-            pass.device_replaced(&ctx)?;
+            if let Err(e) = pass.device_replaced(&ctx) {
+                // Its objects are of the lost device: drawing it would fail every frame.
+                log::error!(
+                    "the pass `{label}` could not be made again on the new device ({e}); it is left out"
+                );
+                continue;
+            }
             let at = after
                 .and_then(|a| fresh.passes.iter().position(|p| p.label() == a))
                 .map_or(0, |i| i + 1);

@@ -170,8 +170,8 @@ impl<A: CpuData, G: GpuBytes> Residency<A, G> {
     /// Makes the copy of `handle`'s current generation resident: marks it used at `frame` when
     /// it is, else uploads it with `upload`, which is handed the asset and the copy of an
     /// older generation (`None` without one) to update in place where the shapes agree. After
-    /// an upload the CPU copy is released, unless `keep` or the asset cannot be read again
-    /// from its files ([`restorable`]).
+    /// an upload that made something the CPU copy is released, unless `keep` or the asset
+    /// cannot be read again from its files ([`restorable`]).
     pub fn ensure(
         &mut self,
         assets: &mut Assets<A>,
@@ -203,7 +203,9 @@ impl<A: CpuData, G: GpuBytes> Residency<A, G> {
         }
         let previous = self.entries.remove(&handle).map(|r| r.gpu);
         let gpu = upload(data, previous);
-        if !keep {
+        // An upload that made nothing (the device refused it) keeps the data: a later
+        // generation, or another renderer, may still need it.
+        if !keep && gpu.gpu_bytes() > 0 {
             data.release_cpu_data();
         }
         self.entries.insert(

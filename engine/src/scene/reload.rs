@@ -365,14 +365,18 @@ fn reload_texture(
     limit: u32,
     report: &mut ReloadReport,
 ) {
-    let Some(color_space) = world
+    let Some((color_space, role)) = world
         .get_resource::<Assets<TextureData>>()
-        .and_then(|t| t.get(handle))
-        .map(|t| t.color_space)
+        .and_then(|a| Some((a.get(handle)?.color_space, a.role(handle))))
     else {
         return;
     };
-    match load_texture(path, color_space, limit) {
+    // Read for its role, as it was loaded (a grey bump map is converted to a normal map).
+    let loaded = match role {
+        Some(role) => crate::assets::load_texture_for_role(path, role, limit),
+        None => load_texture(path, color_space, limit),
+    };
+    match loaded {
         Ok(texture) => {
             world
                 .resource_mut::<Assets<TextureData>>()
@@ -438,18 +442,39 @@ pub fn restore_released_assets(world: &mut World) -> ReloadReport {
         }
     }
     let limit = TextureLimits::max_dimension_in(world);
-    let textures: Vec<(Handle<TextureData>, PathBuf, crate::assets::ColorSpace)> = world
+    type Released = (
+        Handle<TextureData>,
+        PathBuf,
+        crate::assets::ColorSpace,
+        Option<crate::assets::TextureRole>,
+    );
+    let textures: Vec<Released> = world
         .get_resource::<Assets<TextureData>>()
         .map(|a| {
             a.iter()
                 .filter_map(|(h, t)| {
-                    Some((h, released(a.path(h), t.is_released())?, t.color_space))
+                    let path = released(a.path(h), t.is_released())?;
+                    Some((h, path, t.color_space, a.role(h)))
                 })
                 .collect()
         })
         .unwrap_or_default();
-    for (handle, path, color_space) in textures {
-        match load_texture(&path, color_space, limit) {
+    for (handle, path, color_space, role) in textures {
+        // Read as it was loaded: for its role (a grey bump map becomes a normal map again),
+        // and a file that failed then gets the role's fallback again.
+        let loaded = match role {
+            Some(role) => Ok(
+                match crate::assets::load_texture_for_role(&path, role, limit) {
+                    Ok(texture) => texture,
+                    Err(e) => {
+                        log::warn!("{e}; using the {role:?} fallback texture");
+                        TextureData::fallback(role)
+                    }
+                },
+            ),
+            None => load_texture(&path, color_space, limit),
+        };
+        match loaded {
             Ok(texture) => {
                 if let Some(slot) = world.resource_mut::<Assets<TextureData>>().get_mut(handle) {
                     *slot = texture;

@@ -94,6 +94,10 @@ pub trait WindowHooks {
         _size: (u32, u32),
     ) {
     }
+    /// The renderer replaced a lost GPU device ([`Renderer::recover`](crate::render::Renderer::recover)):
+    /// make again, on `cx.renderer.context()`, whatever the game made on the old device (an
+    /// overlay's renderer and its textures). Called before the next frame draws.
+    fn device_replaced(&mut self, _app: &mut crate::app::App, _cx: WindowContext<'_>) {}
     /// After presenting (or skipping) the frame. Return `false` to close the window.
     fn after_frame(&mut self, _app: &mut crate::app::App, _cx: WindowContext<'_>) -> bool {
         true

@@ -150,16 +150,40 @@ impl<H: WindowHooks> Runner<'_, H> {
             },
         );
         if live.renderer.context().is_lost() {
-            // A new device, the surface configured on it; this frame draws the world on it.
-            let recovered = live
-                .renderer
-                .recover(self.app.world_mut(), Some(&live.surface));
+            // A new surface for the window (the old one's swapchain belongs to the lost
+            // device), a new device able to present to it, the surface configured on it, the
+            // game told; this frame draws the world on it.
+            let instance = live.renderer.context().instance.clone();
+            let recovered = instance
+                .create_surface(Arc::clone(&live.window))
+                .map_err(|e| WindowError::Surface(e.to_string()))
+                .and_then(|surface| {
+                    live.surface = surface;
+                    live.renderer
+                        .recover(self.app.world_mut(), Some(&live.surface))
+                        .map_err(WindowError::from)
+                });
             if let Err(e) = recovered {
-                self.error = Some(e.into());
+                self.error = Some(e);
                 event_loop.exit();
                 return;
             }
+            self.app
+                .insert_resource(crate::scene::TextureLimits::from_context(
+                    live.renderer.context(),
+                ));
             live.configure(size.width, size.height);
+            self.hooks.device_replaced(
+                &mut self.app,
+                WindowContext {
+                    window: &live.window,
+                    renderer: &mut live.renderer,
+                    surface_format: live
+                        .config
+                        .as_ref()
+                        .map_or(wgpu::TextureFormat::Bgra8Unorm, |c| c.format),
+                },
+            );
         }
         if let Some(config) = live.config.clone() {
             match acquire(&live.surface, &config) {

@@ -56,7 +56,9 @@ fn spawn_item(app: &mut App, item: &Item) -> Result<()> {
     }
     let world = app.world_mut();
     let submeshes = model.mesh.submeshes.clone();
-    let mesh = world.resource_mut::<Assets<MeshData>>().add(model.mesh);
+    let mesh = world
+        .resource_mut::<Assets<MeshData>>()
+        .add_from_file(model.mesh, &item.obj);
     for (index, submesh) in submeshes.iter().enumerate() {
         let from_mtl = model
             .materials

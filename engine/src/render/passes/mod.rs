@@ -122,3 +122,12 @@ pub(crate) fn draw(
     }
     stats
 }
+
+#[cfg(test)]
+mod tests {
+    /// The Phong pipelines are keyed by the world pass's label: no other pass can take it.
+    #[test]
+    fn the_phong_pipelines_are_keyed_by_the_world_pass_label() {
+        assert_eq!(crate::render::pipeline::PHONG_PIPELINES, super::WORLD);
+    }
+}

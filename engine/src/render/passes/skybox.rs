@@ -10,7 +10,8 @@
 //!
 //! The cubemap's GPU copy is keyed by (handle, generation): a new handle or a replaced asset
 //! is uploaded and the previous copy dropped; a removed [`Skybox`] drops it too. The CPU texels
-//! are released after the upload (the GPU copy is the only one the renderer needs).
+//! are released after the upload where its face files can give them back (the GPU copy is the
+//! only one the renderer needs; a lost device reads them again).
 use super::super::context::GpuContext;
 use super::super::error::RenderError;
 use super::super::pass::{Pass, PassStats, PrepareContext, RecordContext};
@@ -238,7 +239,8 @@ impl SkyboxPass {
             return false;
         };
         // Only the current sky's cubemap is kept: a new sky frees the old one first.
-        self.cubemaps.retain(|h, _| h == sky.cubemap);
+        let current = assets.generation(sky.cubemap).is_some();
+        self.cubemaps.retain(|h, _| h == sky.cubemap && current);
         let (layout, uniform, sampler) = (&self.layout, &self.uniform, &self.sampler);
         let ensured = self
             .cubemaps

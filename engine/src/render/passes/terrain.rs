@@ -10,9 +10,11 @@
 //! normal map's normal (terrain space is world space: a terrain is only translated) and the
 //! frame's Phong light.
 //!
-//! The GPU copy (heights, maps, the bind group) is keyed by (entity, handle, generation): a new
-//! or replaced terrain is uploaded and the previous copy dropped, no terrain drops it; the
-//! colour and normal maps' CPU texels are released after upload (the heights stay for
+//! The GPU copy (heights, maps, the bind group) is kept in a [`Residency`] keyed by handle and
+//! generation: a new or replaced terrain is uploaded (into the old copy's textures when the
+//! shapes agree) and the previous copy dropped, no terrain drops it; the
+//! colour and normal maps' CPU texels are released after upload where the terrain's files can
+//! give them back (the heights stay for
 //! [`Terrain::height_at`]). New LOD settings rebuild only the quadtree. Patch instances go
 //! through a grow-only buffer, so a steady frame allocates nothing.
 use super::super::context::GpuContext;
@@ -311,7 +313,8 @@ impl TerrainPass {
         let pipeline_key = key;
         // Keyed by the data, not the entity: a respawned entity with the same terrain keeps
         // the GPU copy. A terrain that failed to upload is not retried until its data changes.
-        self.terrains.retain(|h, _| h == terrain.data);
+        let current = assets.generation(terrain.data).is_some();
+        self.terrains.retain(|h, _| h == terrain.data && current);
         let (layout, sampler) = (&self.layout, &self.sampler);
         let ensured = self
             .terrains
@@ -477,8 +480,8 @@ fn upload(
     // A reload of the same shape is written into the old textures.
     let (old_heights, old_maps) = match old {
         Some(old) if old.heights.size() == extent => (Some(old.heights), Some(old.maps)),
-        Some(old) => (None, Some(old.maps)),
-        None => (None, None),
+        // Another shape: the old copy goes before anything new is made.
+        _ => (None, None),
     };
     let [old_color, old_normal] = old_maps.map_or([None, None], |[c, n]| [Some(c), Some(n)]);
     let heights = old_heights.unwrap_or_else(|| {
