@@ -28,6 +28,7 @@ pub const CONTROLS: &[(&str, &str)] = &[
     ("F5", "reload shaders"),
     ("F6", "reload the scene (the camera stays where it is)"),
     ("F12", "save a screenshot (screenshot-N.png)"),
+    ("F9", "lose the GPU device on purpose (drawing goes on)"),
 ];
 
 /// What the player toggled. Written by [`game_keys`]; read by the window loop and the panel.
@@ -58,6 +59,9 @@ pub struct Requests {
     pub reload_scene: bool,
     /// F12.
     pub screenshot: bool,
+    /// F9: lose the GPU device on purpose (a driver reset's effect), to see the renderer
+    /// replace it.
+    pub lose_device: bool,
 }
 
 /// Reads the game keys and applies them.
@@ -89,6 +93,7 @@ pub fn game_keys(
     requests.reload_shaders |= keys.just_pressed(KeyCode::F5);
     requests.reload_scene |= keys.just_pressed(KeyCode::F6);
     requests.screenshot |= keys.just_pressed(KeyCode::F12);
+    requests.lose_device |= keys.just_pressed(KeyCode::F9);
     const DIGITS: [KeyCode; 10] = [
         KeyCode::Digit1,
         KeyCode::Digit2,

@@ -1,5 +1,5 @@
 //! `--headless`: a fixed 1/60 s step, N frames into an offscreen target, the last one saved.
-//! F5, F6 and F12 from an `--input` script act as in the window (see [`crate::requests`]);
+//! F5, F6, F9 and F12 from an `--input` script act as in the window (see [`crate::requests`]);
 //! F12 shots go to the working directory at the `--size` resolution.
 use crate::{cli::Cli, requests, script::InputScript, stats::FrameTimes};
 use anyhow::{Context as _, Result};
@@ -81,6 +81,9 @@ fn handle_requests(cli: &Cli, app: &mut App, renderer: &mut Renderer) -> Result<
     }
     if wanted.reload_scene {
         requests::reload_scene(app, &cli.scene);
+    }
+    if wanted.lose_device {
+        requests::lose_device(renderer);
     }
     if wanted.screenshot {
         let image = capture_world(renderer, app.world_mut(), cli.size.width, cli.size.height)

@@ -1,4 +1,5 @@
-//! The game's one-shot requests (F5 reload shaders, F6 reload the scene, F12 screenshot),
+//! The game's one-shot requests (F5 reload shaders, F6 reload the scene, F12 screenshot, F9
+//! lose the GPU device),
 //! handled the same way after each frame by the headless loop and by the window, so an
 //! `--input` script tests exactly what a player's key press does.
 use crate::{
@@ -32,6 +33,18 @@ pub fn reload_shaders(app: &mut App, renderer: &mut Renderer) {
         }
     }
     sync_shader_status(app.world_mut(), renderer.shader_errors());
+}
+
+/// F9: destroys the renderer's GPU device, as a driver reset or a removed GPU would lose it.
+/// The next frame finds it lost and the renderer replaces it
+/// ([`Renderer::recover`]): a way to see that the game goes on.
+pub fn lose_device(renderer: &Renderer) {
+    log::warn!("F9: destroying the GPU device on purpose");
+    let device = &renderer.context().device;
+    device.destroy();
+    // The device-lost callback runs when the device is next maintained: now, so the next
+    // frame knows before it draws.
+    let _ = device.poll(engine::render::wgpu::PollType::Poll);
 }
 
 /// F6: reloads the scene file in place (the camera stays). A broken file keeps the current

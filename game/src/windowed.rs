@@ -102,6 +102,9 @@ impl Game {
         if wanted.reload_scene {
             requests::reload_scene(app, &self.scene);
         }
+        if wanted.lose_device {
+            requests::lose_device(cx.renderer);
+        }
         if wanted.screenshot {
             let saved = self.capture(app, cx).and_then(|image| {
                 requests::save_next_screenshot(&requests::screenshot_dir(), &image)
@@ -201,10 +204,11 @@ impl Game {
     }
 }
 
-impl WindowHooks for Game {
-    fn started(&mut self, _app: &mut App, cx: WindowContext<'_>) {
+impl Game {
+    /// The egui overlay on the renderer's device: at start, and again on a new device after
+    /// the old one was lost (its pipeline and font texture lived on the old one).
+    fn make_overlay(&mut self, cx: &WindowContext<'_>) {
         let ctx = egui::Context::default();
-        self.last_frame = Some(Instant::now());
         let max = cx.renderer.context().max_texture_dimension() as usize;
         let state = egui_winit::State::new(
             ctx.clone(),
@@ -227,6 +231,17 @@ impl WindowHooks for Game {
             textures: egui::TexturesDelta::default(),
             pixels_per_point: cx.window.scale_factor() as f32,
         });
+    }
+}
+
+impl WindowHooks for Game {
+    fn started(&mut self, _app: &mut App, cx: WindowContext<'_>) {
+        self.last_frame = Some(Instant::now());
+        self.make_overlay(&cx);
+    }
+
+    fn device_replaced(&mut self, _app: &mut App, cx: WindowContext<'_>) {
+        self.make_overlay(&cx);
     }
 
     fn window_event(

@@ -1,6 +1,6 @@
 //! The documentation's commands and examples match the repository: the README's input-script
 //! example is the committed file it names, and `.ci/doc-commands` (which CI uses to run every
-//! documented command) finds the README's commands and adapts the windowed ones.
+//! documented command) finds the README's commands and adapts the windowed and the long ones.
 #![allow(clippy::unwrap_used, clippy::expect_used)]
 use std::{path::PathBuf, process::Command};
 
@@ -55,9 +55,10 @@ fn ci_finds_and_adapts_the_documented_commands() {
             "cargo run --release -p game -- --headless --frames 3",
         ),
         ("skip", "cargo test --workspace   (.ci/run runs it)"),
+        // A game command of more than three frames runs three in CI.
         (
             "run",
-            "cargo run --release -p game -- --headless --frames 120 --input game/scripts/fly.txt --screenshot out.png",
+            "cargo run --release -p game -- --headless --frames 3 --input game/scripts/fly.txt --screenshot out.png",
         ),
     ] {
         assert!(

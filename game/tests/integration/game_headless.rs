@@ -183,6 +183,24 @@ fn the_same_script_renders_identically_twice() {
 }
 
 #[test]
+fn a_gpu_device_lost_mid_flight_is_replaced_and_the_flight_goes_on() {
+    // F9 at frame 3 destroys the device; frame 4 is drawn on a new one, with every asset read
+    // again from its file. Six frames end on the same picture as without the loss.
+    let script = fixture("lose_device.txt");
+    let lost = ["--frames", "6", "--input", script.to_str().unwrap()];
+    let Some(a) = render("device-lost", &lost) else {
+        return;
+    };
+    let Some(b) = render("device-kept", &["--frames", "6"]) else {
+        return;
+    };
+    assert!(
+        a.as_raw() == b.as_raw(),
+        "the frames after the loss are the frames without it"
+    );
+}
+
+#[test]
 fn a_turn_changes_the_cockpit_lighting() {
     let Some(still) = render("turn-0", &["--frames", "2"]) else {
         return;
