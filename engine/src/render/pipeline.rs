@@ -470,6 +470,29 @@ pub(crate) fn create_module(
     Ok(module)
 }
 
+/// A bind group of `resources` at bindings 0, 1, 2, ... of `layout`, labelled `label`: every
+/// bind group of the engine's passes is laid out that way.
+pub(crate) fn bind_group(
+    device: &wgpu::Device,
+    label: &str,
+    layout: &wgpu::BindGroupLayout,
+    resources: &[wgpu::BindingResource<'_>],
+) -> wgpu::BindGroup {
+    let entries: Vec<wgpu::BindGroupEntry<'_>> = resources
+        .iter()
+        .enumerate()
+        .map(|(binding, resource)| wgpu::BindGroupEntry {
+            binding: binding as u32,
+            resource: resource.clone(),
+        })
+        .collect();
+    device.create_bind_group(&wgpu::BindGroupDescriptor {
+        label: Some(label),
+        layout,
+        entries: &entries,
+    })
+}
+
 /// Where the engine's render pipelines differ. Every one draws triangle lists with `vs_main`
 /// and `fs_main` of one module into one colour target, without stencil or depth bias.
 pub(crate) struct PipelineSpec<'a> {

@@ -24,8 +24,8 @@ use super::pass::{
 };
 use super::passes;
 use super::pipeline::{
-    DEPTH_FORMAT, FrameUniform, MaterialUniform, PHONG_PIPELINES, Pipelines, default_shader_dir,
-    phong_variant, sample_count_for,
+    DEPTH_FORMAT, FrameUniform, MaterialUniform, PHONG_PIPELINES, Pipelines, bind_group,
+    default_shader_dir, phong_variant, sample_count_for,
 };
 use super::pipeline_cache::{PipelineCache, PipelineKey};
 use super::residency::{Ensured, GpuBytes, Residency, Resident};
@@ -194,18 +194,17 @@ impl MaterialSlots {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("material constants bind group"),
-            layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &buffer,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(size_of::<MaterialUniform>() as u64),
-                }),
-            }],
+        let constants = wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+            buffer: &buffer,
+            offset: 0,
+            size: wgpu::BufferSize::new(size_of::<MaterialUniform>() as u64),
         });
+        let bind_group = bind_group(
+            device,
+            "material constants bind group",
+            layout,
+            &[constants],
+        );
         Self {
             buffer,
             bind_group,
@@ -230,14 +229,12 @@ impl Renderer {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("frame bind group"),
-            layout: &layouts.frame,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: frame_buffer.as_entire_binding(),
-            }],
-        });
+        let frame_bind_group = bind_group(
+            device,
+            "frame bind group",
+            &layouts.frame,
+            &[frame_buffer.as_entire_binding()],
+        );
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("material sampler"),
             address_mode_u: wgpu::AddressMode::Repeat,
@@ -1051,35 +1048,19 @@ impl Renderer {
             }
         };
         let view = |i: usize| maps[i].map_or(fallback(i), |(_, r)| &r.gpu.view);
-        let bind_group = self
-            .ctx
-            .device
-            .create_bind_group(&wgpu::BindGroupDescriptor {
-                label: Some("material textures bind group"),
-                layout: &self.pipelines.layouts().textures,
-                entries: &[
-                    wgpu::BindGroupEntry {
-                        binding: 0,
-                        resource: wgpu::BindingResource::TextureView(view(0)),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 1,
-                        resource: wgpu::BindingResource::TextureView(view(1)),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 2,
-                        resource: wgpu::BindingResource::TextureView(view(2)),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 3,
-                        resource: wgpu::BindingResource::Sampler(&self.sampler),
-                    },
-                    wgpu::BindGroupEntry {
-                        binding: 4,
-                        resource: wgpu::BindingResource::TextureView(view(3)),
-                    },
-                ],
-            });
+        let texture = |i: usize| wgpu::BindingResource::TextureView(view(i));
+        let bind_group = bind_group(
+            &self.ctx.device,
+            "material textures bind group",
+            &self.pipelines.layouts().textures,
+            &[
+                texture(0),
+                texture(1),
+                texture(2),
+                wgpu::BindingResource::Sampler(&self.sampler),
+                texture(3),
+            ],
+        );
         self.texture_sets.insert(
             key,
             Resident {

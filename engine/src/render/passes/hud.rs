@@ -11,7 +11,7 @@ use crate::render::error::RenderError;
 use crate::render::grow_buffer::GrowBuffer;
 use crate::render::pass::{Pass, PassStats, PrepareContext, RecordContext};
 use crate::render::pipeline::{
-    HUD_SHADER, PipelineSpec, create_module, create_render_pipeline_checked,
+    HUD_SHADER, PipelineSpec, bind_group, create_module, create_render_pipeline_checked,
 };
 use crate::render::pipeline_cache::{PipelineCache, PipelineKey};
 
@@ -80,14 +80,12 @@ impl HudPass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("hud bind group"),
-            layout: &bind_group_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            }],
-        });
+        let bind_group = bind_group(
+            device,
+            "hud bind group",
+            &bind_group_layout,
+            &[uniform.as_entire_binding()],
+        );
         Self {
             module,
             layout,

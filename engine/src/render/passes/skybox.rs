@@ -21,7 +21,7 @@ use super::super::skybox::Skybox;
 use super::super::texture::BandedUpload;
 use crate::assets::{Assets, CubemapData, Handle};
 use crate::camera::CameraView;
-use crate::render::pipeline::{PipelineSpec, create_render_pipeline_checked};
+use crate::render::pipeline::{PipelineSpec, bind_group, create_render_pipeline_checked};
 use crate::render::pipeline_cache::{PipelineCache, PipelineKey};
 use crate::render::residency::{Ensured, GpuBytes, Residency};
 use bevy_ecs::world::World;
@@ -370,24 +370,16 @@ fn upload_cube(
         dimension: Some(wgpu::TextureViewDimension::Cube),
         ..Default::default()
     });
-    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("skybox bind group"),
+    let bind_group = bind_group(
+        device,
+        "skybox bind group",
         layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::TextureView(&view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: wgpu::BindingResource::Sampler(sampler),
-            },
+        &[
+            uniform.as_entire_binding(),
+            wgpu::BindingResource::TextureView(&view),
+            wgpu::BindingResource::Sampler(sampler),
         ],
-    });
+    );
     Some(ResidentCubemap {
         bind_group,
         texture,

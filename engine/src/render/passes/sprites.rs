@@ -15,7 +15,9 @@ use crate::camera::CameraView;
 use crate::render::error::RenderError;
 use crate::render::grow_buffer::GrowBuffer;
 use crate::render::pass::{Pass, PassStats, PrepareContext, RecordContext};
-use crate::render::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
+use crate::render::pipeline::{
+    PipelineSpec, bind_group, create_module, create_render_pipeline_checked,
+};
 use crate::render::pipeline_cache::{PipelineCache, PipelineKey};
 use crate::render::resources::ShaderError;
 use crate::sprite::{SpriteBatches, SpriteBlend, SpriteDraw, SpriteInstance};
@@ -123,14 +125,12 @@ impl SpritePass {
             usage: wgpu::BufferUsages::UNIFORM | wgpu::BufferUsages::COPY_DST,
             mapped_at_creation: false,
         });
-        let frame_bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("sprite frame bind group"),
-            layout: &frame_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            }],
-        });
+        let frame_bind_group = bind_group(
+            device,
+            "sprite frame bind group",
+            &frame_layout,
+            &[uniform.as_entire_binding()],
+        );
         // Clamped: a sheet cell at the edge must not bleed in the opposite edge's texels.
         let sampler = device.create_sampler(&wgpu::SamplerDescriptor {
             label: Some("sprite sampler"),
@@ -257,20 +257,15 @@ impl SpritePass {
                 .bind_groups
                 .entry(key)
                 .or_insert_with(|| CachedBindGroup {
-                    bind_group: device.create_bind_group(&wgpu::BindGroupDescriptor {
-                        label: Some("sprite texture bind group"),
-                        layout: &self.texture_layout,
-                        entries: &[
-                            wgpu::BindGroupEntry {
-                                binding: 0,
-                                resource: wgpu::BindingResource::TextureView(view),
-                            },
-                            wgpu::BindGroupEntry {
-                                binding: 1,
-                                resource: wgpu::BindingResource::Sampler(&self.sampler),
-                            },
+                    bind_group: bind_group(
+                        device,
+                        "sprite texture bind group",
+                        &self.texture_layout,
+                        &[
+                            wgpu::BindingResource::TextureView(view),
+                            wgpu::BindingResource::Sampler(&self.sampler),
                         ],
-                    }),
+                    ),
                     last_used: frame,
                 });
             entry.last_used = frame;

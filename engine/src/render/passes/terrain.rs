@@ -21,7 +21,9 @@ use super::super::context::GpuContext;
 use super::super::error::RenderError;
 use super::super::grow_buffer::GrowBuffer;
 use super::super::pass::{Pass, PassStats, PrepareContext, RecordContext};
-use super::super::pipeline::{PipelineSpec, create_module, create_render_pipeline_checked};
+use super::super::pipeline::{
+    PipelineSpec, bind_group, create_module, create_render_pipeline_checked,
+};
 use super::super::pipeline_cache::{PipelineCache, PipelineKey};
 use super::super::residency::{Ensured, GpuBytes, Residency};
 use super::super::resources::ShaderError;
@@ -541,32 +543,18 @@ fn upload(
         label: Some(&format!("{label} view")),
         ..Default::default()
     });
-    let bind_group = device.create_bind_group(&wgpu::BindGroupDescriptor {
-        label: Some("terrain bind group"),
+    let bind_group = bind_group(
+        device,
+        "terrain bind group",
         layout,
-        entries: &[
-            wgpu::BindGroupEntry {
-                binding: 0,
-                resource: uniform.as_entire_binding(),
-            },
-            wgpu::BindGroupEntry {
-                binding: 1,
-                resource: wgpu::BindingResource::TextureView(&heights_view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 2,
-                resource: wgpu::BindingResource::TextureView(&color.view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 3,
-                resource: wgpu::BindingResource::TextureView(&normal.view),
-            },
-            wgpu::BindGroupEntry {
-                binding: 4,
-                resource: wgpu::BindingResource::Sampler(sampler),
-            },
+        &[
+            uniform.as_entire_binding(),
+            wgpu::BindingResource::TextureView(&heights_view),
+            wgpu::BindingResource::TextureView(&color.view),
+            wgpu::BindingResource::TextureView(&normal.view),
+            wgpu::BindingResource::Sampler(sampler),
         ],
-    });
+    );
     let bytes = u64::from(data.side) * u64::from(data.side) * 4 + color.bytes + normal.bytes;
     Some(ResidentTerrain {
         tree,
